@@ -1,0 +1,85 @@
+cmake_minimum_required(VERSION 3.25)
+project(mft VERSION 0.1.0 LANGUAGES C
+        DESCRIPTION "Adhesive contact of a sphere on a rough viscoelastic substrate (FT/MFT model)")
+
+set(CMAKE_C_STANDARD 11)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+set(CMAKE_C_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(MFT_WERROR "Treat warnings as errors" OFF)
+option(MFT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(MFT_BUILD_TESTS "Build the test suite" ON)
+
+include(GNUInstallDirs)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(GSL REQUIRED IMPORTED_TARGET gsl)
+pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
+pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
+pkg_check_modules(UDUNITS REQUIRED IMPORTED_TARGET udunits)
+find_package(OpenMP COMPONENTS C)
+
+set(MFT_WARNINGS -Wall -Wextra -Wshadow -Wconversion -Wstrict-prototypes
+    -Wmissing-prototypes -Wpedantic -Wformat=2 -Wundef)
+if(MFT_WERROR)
+  list(APPEND MFT_WARNINGS -Werror)
+endif()
+if(MFT_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+set(MFT_SOURCES
+  src/status.c src/material.c src/jkr.c src/muller.c src/scenario.c
+  src/surface.c src/contact.c src/output.c src/run.c)
+
+# One object library, two archives: static and shared from the same compiled code.
+add_library(mft_objects OBJECT ${MFT_SOURCES})
+set_target_properties(mft_objects PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(mft_objects PRIVATE ${MFT_WARNINGS})
+target_compile_definitions(mft_objects PRIVATE MFT_VERSION_STRING="${PROJECT_VERSION}"
+                           _POSIX_C_SOURCE=200809L)
+target_include_directories(mft_objects PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(mft_objects PUBLIC PkgConfig::GSL PkgConfig::INIH PkgConfig::CJSON
+                      PkgConfig::UDUNITS m)
+if(OpenMP_C_FOUND)
+  target_link_libraries(mft_objects PUBLIC OpenMP::OpenMP_C)
+endif()
+
+add_library(mft_static STATIC $<TARGET_OBJECTS:mft_objects>)
+add_library(mft_shared SHARED $<TARGET_OBJECTS:mft_objects>)
+foreach(t mft_static mft_shared)
+  set_target_properties(${t} PROPERTIES OUTPUT_NAME mft)
+  target_include_directories(${t} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+  target_link_libraries(${t} PUBLIC PkgConfig::GSL PkgConfig::INIH PkgConfig::CJSON
+                        PkgConfig::UDUNITS m)
+  if(OpenMP_C_FOUND)
+    target_link_libraries(${t} PUBLIC OpenMP::OpenMP_C)
+  endif()
+endforeach()
+set_target_properties(mft_shared PROPERTIES VERSION ${PROJECT_VERSION}
+                      SOVERSION ${PROJECT_VERSION_MAJOR})
+
+add_executable(mft_cli app/main.c app/cmd_run.c)
+set_target_properties(mft_cli PROPERTIES OUTPUT_NAME mft)
+target_compile_options(mft_cli PRIVATE ${MFT_WARNINGS})
+target_compile_definitions(mft_cli PRIVATE _POSIX_C_SOURCE=200809L)
+target_link_libraries(mft_cli PRIVATE mft_static)
+
+install(TARGETS mft_static mft_shared mft_cli
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/mft DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+configure_file(mft.pc.in ${PROJECT_BINARY_DIR}/mft.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/mft.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+if(MFT_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

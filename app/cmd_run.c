@@ -1,0 +1,143 @@
+/* app/cmd_run.c: `mft run SCENARIO [-o DIR] [--set SECTION.KEY=VALUE]... [--quiet]`. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "cli.h"
+#include "mft/mft.h"
+
+#define MAX_OVERRIDES 256
+
+static void usage(FILE *out) {
+    fprintf(out,
+            "Usage: mft run SCENARIO [-o DIR] [--set SECTION.KEY=VALUE]... [--quiet]\n"
+            "\n"
+            "Runs one loading-unloading cycle for every combination of the scenario's list keys\n"
+            "(max_load, velocity or beta, unloading) and every realization, and writes:\n"
+            "  DIR/summary.json    inputs in SI, reference values, one object per cycle,\n"
+            "                      mean and std over realizations\n"
+            "  DIR/curves/*.csv    phase,delta_m,force_N,area_m2,contact_line_m,contacts\n"
+            "Every file is written to a temporary name and renamed into place.\n"
+            "\n"
+            "Options:\n"
+            "  -o, --output DIR    output folder (default: results/<scenario name>)\n"
+            "  --set S.K=VALUE     override a scenario key, e.g. --set protocol.max_load=\"30 mN\"\n"
+            "                      (repeatable; applied after the file, in order)\n"
+            "  -q, --quiet         no progress on standard error\n"
+            "  -h, --help          show this help\n"
+            "\n"
+            "Values may carry units (\"25 mN\", \"0.83 MPa\", \"105 um\", \"2 um/s\"); a bare\n"
+            "number is SI. See docs/cli.md for every key.\n");
+}
+
+typedef struct {
+    int quiet;
+    struct timespec start, last;
+} progress_state;
+
+static double seconds_between(struct timespec a, struct timespec b) {
+    return (double)(b.tv_sec - a.tv_sec) + 1e-9 * (double)(b.tv_nsec - a.tv_nsec);
+}
+
+static int report_progress(size_t done, size_t total, void *user) {
+    progress_state *ps = user;
+    if (ps->quiet) return 0;
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    if (done < total && seconds_between(ps->last, now) < 0.5) return 0;
+    ps->last = now;
+    const double elapsed = seconds_between(ps->start, now);
+    const double left = done ? elapsed * (double)(total - done) / (double)done : 0.0;
+    fprintf(stderr, "mft: %zu/%zu cycles, %.1f s elapsed, ~%.1f s left\n", done, total, elapsed,
+            left);
+    return 0;
+}
+
+/* results/<basename of the scenario without its extension> */
+static void default_output(const char *scenario, char *out, size_t size) {
+    const char *base = strrchr(scenario, '/');
+    base = base ? base + 1 : scenario;
+    size_t len = strlen(base);
+    const char *dot = strrchr(base, '.');
+    if (dot && dot != base) len = (size_t)(dot - base);
+    snprintf(out, size, "results/%.*s", (int)len, base);
+}
+
+int cmd_run(int argc, char **argv) {
+    const char *scenario_path = NULL, *out_dir = NULL;
+    const char *overrides[MAX_OVERRIDES];
+    size_t n_overrides = 0;
+    progress_state ps = {0};
+    for (int i = 1; i < argc; ++i) {
+        const char *a = argv[i];
+        if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
+            usage(stdout);
+            return EXIT_OK;
+        } else if (strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) {
+            if (++i >= argc) {
+                cli_error("run: %s needs a folder", a);
+                return EXIT_USAGE;
+            }
+            out_dir = argv[i];
+        } else if (strcmp(a, "--set") == 0) {
+            if (++i >= argc) {
+                cli_error("run: --set needs SECTION.KEY=VALUE");
+                return EXIT_USAGE;
+            }
+            if (n_overrides >= MAX_OVERRIDES) {
+                cli_error("run: more than %d --set options", MAX_OVERRIDES);
+                return EXIT_USAGE;
+            }
+            overrides[n_overrides++] = argv[i];
+        } else if (strncmp(a, "--set=", 6) == 0) {
+            if (n_overrides >= MAX_OVERRIDES) {
+                cli_error("run: more than %d --set options", MAX_OVERRIDES);
+                return EXIT_USAGE;
+            }
+            overrides[n_overrides++] = a + 6;
+        } else if (strcmp(a, "-q") == 0 || strcmp(a, "--quiet") == 0) {
+            ps.quiet = 1;
+        } else if (a[0] == '-' && a[1] != '\0') {
+            cli_error("run: unknown option '%s' (try 'mft run --help')", a);
+            return EXIT_USAGE;
+        } else if (scenario_path == NULL) {
+            scenario_path = a;
+        } else {
+            cli_error("run: unexpected argument '%s' (one scenario per run)", a);
+            return EXIT_USAGE;
+        }
+    }
+    if (scenario_path == NULL) {
+        cli_error("run: no scenario file (try 'mft run --help')");
+        return EXIT_USAGE;
+    }
+    char default_dir[4096];
+    if (out_dir == NULL) {
+        default_output(scenario_path, default_dir, sizeof default_dir);
+        out_dir = default_dir;
+    }
+
+    mft_scenario *sc = malloc(sizeof *sc);
+    if (sc == NULL) {
+        cli_error("out of memory");
+        return EXIT_FAILURE_RUN;
+    }
+    mft_error err = {0};
+    if (mft_scenario_load(scenario_path, overrides, n_overrides, sc, &err) != MFT_OK) {
+        cli_error("%s", err.message);
+        free(sc);
+        return EXIT_FAILURE_RUN;
+    }
+    clock_gettime(CLOCK_MONOTONIC, &ps.start);
+    ps.last = ps.start;
+    const mft_run_options opts = {0.0, report_progress, &ps};
+    const mft_status st = mft_run_scenario(sc, out_dir, &opts, &err);
+    free(sc);
+    if (st != MFT_OK) {
+        cli_error("%s", err.message);
+        return EXIT_FAILURE_RUN;
+    }
+    if (!ps.quiet) fprintf(stderr, "mft: results in %s/summary.json\n", out_dir);
+    return EXIT_OK;
+}

@@ -1,0 +1,60 @@
+/* app/main.c: the mft command — dispatch to subcommands, --help, --version.
+ * The application is the only code that prints or exits; it turns GSL's aborting error handler
+ * off once for the whole process (the library checks every GSL status itself). */
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <gsl/gsl_errno.h>
+
+#include "cli.h"
+#include "mft/mft.h"
+
+void cli_error(const char *fmt, ...) {
+    va_list ap;
+    va_start(ap, fmt);
+    fputs("mft: ", stderr);
+    vfprintf(stderr, fmt, ap);
+    fputc('\n', stderr);
+    va_end(ap);
+}
+
+static void usage(FILE *out) {
+    fprintf(out,
+            "Usage: mft COMMAND [OPTIONS]\n"
+            "\n"
+            "Adhesive contact of a rigid sphere on a rough viscoelastic substrate: loading by a\n"
+            "discrete Fuller-Tabor model with JKR micro-contacts, unloading by Muller's\n"
+            "viscoelastic detachment at every micro-contact (MFT).\n"
+            "\n"
+            "Commands:\n"
+            "  run SCENARIO [-o DIR] [--set SECTION.KEY=VALUE]...\n"
+            "                 run every loading-unloading cycle of a scenario file and write\n"
+            "                 DIR/summary.json and DIR/curves/*.csv\n"
+            "\n"
+            "Options:\n"
+            "  -h, --help     show this help (mft COMMAND --help for a command's)\n"
+            "  -V, --version  show the version\n"
+            "\n"
+            "Scenario files, outputs and units: docs/cli.md. Physics: docs/model.md.\n");
+}
+
+int main(int argc, char **argv) {
+    gsl_set_error_handler_off();
+    if (argc < 2) {
+        usage(stderr);
+        return EXIT_USAGE;
+    }
+    const char *cmd = argv[1];
+    if (strcmp(cmd, "-h") == 0 || strcmp(cmd, "--help") == 0 || strcmp(cmd, "help") == 0) {
+        usage(stdout);
+        return EXIT_OK;
+    }
+    if (strcmp(cmd, "-V") == 0 || strcmp(cmd, "--version") == 0) {
+        printf("mft %s\n", mft_version());
+        return EXIT_OK;
+    }
+    if (strcmp(cmd, "run") == 0) return cmd_run(argc - 1, argv + 1);
+    cli_error("unknown command '%s' (try 'mft --help')", cmd);
+    return EXIT_USAGE;
+}

@@ -1,0 +1,108 @@
+/* mft/contact.h: one loading–unloading cycle of the lens on a surface of asperities.
+ *
+ * MODEL.md sections 5–7. The lens axis passes through the pattern centre; the gap of asperity i
+ * at Δ = 0 is g_i = (h_max − h_i) + r_i²/(2R_L), shifted so that min g_i = 0 (Δ = 0 at first
+ * touch), and its local approach is δ_i = Δ − g_i. Each asperity is an independent JKR contact
+ * of radius R_i (no elastic interaction).
+ *  - Loading (equilibrium): asperity i is in contact iff δ_i >= 0, on the stable JKR branch
+ *    (jump-in at δ_i = 0). Δ_max is the first approach where the total load reaches F_max.
+ *  - Unloading from Δ_max, each contact starting at its JKR equilibrium:
+ *    elastic: the JKR branch down to δ̄_c, then release (fixed grip);
+ *    viscoelastic: Muller's path (mft/muller.h) down to ā = 0, with K_i = [Δγ0/(R_i E*)]^(1/3)/β.
+ * Curves are exact sums of the per-asperity contributions at every sample. The pull-off is
+ * located by minimising the total load between samples, not read off the grid. The hysteresis
+ * is the loop area from the per-contact works (closed form on the JKR branch, the Muller path's
+ * integrated work), so it does not depend on the sampling.
+ *
+ * A contact object holds the surface's asperities sorted by gap (structure of arrays), the
+ * loading state and the last unloading, plus their curves. Not thread-safe per object. */
+#ifndef MFT_CONTACT_H
+#define MFT_CONTACT_H
+
+#include <stddef.h>
+
+#include "mft/material.h"
+#include "mft/status.h"
+#include "mft/surface.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Unloading modes (also used as bit flags in a scenario's list of modes). */
+#define MFT_UNLOADING_ELASTIC 1u
+#define MFT_UNLOADING_VISCOELASTIC 2u
+
+typedef struct mft_contact mft_contact;
+
+/* A sampled curve, ordered along the phase (Δ increasing on loading, decreasing on unloading).
+ * At a release on elastic unloading two rows share the same Δ: before and after it. */
+typedef struct {
+    size_t count;
+    const double *delta_m, *force_N, *area_m2, *contact_line_m;
+    const size_t *contacts;
+} mft_curve;
+
+typedef struct {
+    double max_load_N;
+    double delta_max_m;    /* first Δ with F(Δ) = F_max */
+    double load_at_max_N;  /* F(Δ_max): F_max to ~1e-12 relative */
+    size_t contacts_at_max;
+    double area_at_max_m2;        /* Σ π a_i² */
+    double contact_line_at_max_m; /* Σ 2π a_i */
+    double work_J;                /* ∫ F dΔ over the loading branch */
+} mft_loading_result;
+
+typedef struct {
+    unsigned mode;      /* MFT_UNLOADING_ELASTIC or MFT_UNLOADING_VISCOELASTIC */
+    double beta;        /* Muller's β (NaN for elastic) */
+    double pull_off_N;  /* magnitude of the most tensile total load (> 0) */
+    double delta_at_pull_off_m;
+    double delta_at_release_m; /* Δ where the last contact releases */
+    double work_J;             /* ∫ F dΔ over the unloading branch (same orientation as loading) */
+    double hysteresis_J;       /* loading work − unloading work: the loop area */
+    size_t integration_steps;  /* accepted ODE steps over all contacts (0 for elastic) */
+} mft_unloading_result;
+
+typedef struct {
+    double load_N;           /* the requested load on the loading branch */
+    double delta_m;          /* first Δ where it is reached */
+    double area_m2, contact_line_m;
+    size_t contacts;
+    double smooth_area_m2, smooth_contact_line_m; /* smooth JKR contact of the lens, same load */
+} mft_probe_result;
+
+/* Prepares the cycle of a lens of radius lens_radius_m [m] on surface (copied; the surface may
+ * be freed afterwards) with curve_points >= 10 samples per branch. NULL with err on failure. */
+mft_contact *mft_contact_create(const mft_surface *surface, const mft_material *material,
+                                double lens_radius_m, size_t curve_points, mft_error *err);
+/* Frees a contact; accepts NULL. */
+void mft_contact_free(mft_contact *contact);
+
+/* Loads at equilibrium to max_load_N > 0 and samples the loading curve on [0, Δ_max]. Resets any
+ * previous unloading. */
+mft_status mft_contact_load(mft_contact *contact, double max_load_N, mft_loading_result *out,
+                            mft_error *err);
+
+/* State of the loading branch at load_N (after mft_contact_load; load_N <= max load). */
+mft_status mft_contact_probe(mft_contact *contact, double load_N, mft_probe_result *out,
+                             mft_error *err);
+
+/* Unloads from the loaded state (mft_contact_load first). beta is used for the viscoelastic
+ * mode only (> 0); tol is the Muller integration tolerance (0: MFT_MULLER_DEFAULT_TOLERANCE). */
+mft_status mft_contact_unload(mft_contact *contact, unsigned mode, double beta, double tol,
+                              mft_unloading_result *out, mft_error *err);
+
+/* Curves of the last load and unload; valid until the next call on the contact or its free. */
+mft_curve mft_contact_loading_curve(const mft_contact *contact);
+mft_curve mft_contact_unloading_curve(const mft_contact *contact);
+
+/* Total load [N] on the last unloading branch at approach delta_m (0 when no contact is left).
+ * Lets a caller check the curve or the pull-off at points of its choice. */
+double mft_contact_unloading_load_N(const mft_contact *contact, double delta_m);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,55 @@
+#!/usr/bin/env bash
+# scripts/setup.sh: install what is missing (Debian 12, as root), build, then
+#   reference  run the paper's reference scenario into results/
+#   test       run the whole test suite (strict warnings as errors, then ASan+UBSan)
+# Usage: bash scripts/setup.sh reference|test
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+PACKAGES=(build-essential cmake pkg-config libgsl-dev libinih-dev libcjson-dev
+          libudunits2-dev libcmocka-dev)
+JOBS=$(nproc 2>/dev/null || echo 2)
+
+install_missing() {
+    local missing=()
+    for p in "${PACKAGES[@]}"; do
+        dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" ||
+            missing+=("$p")
+    done
+    if ((${#missing[@]})); then
+        echo "setup: installing ${missing[*]}"
+        if [ "$(id -u)" -ne 0 ]; then
+            echo "setup: these Debian packages are missing and installing them needs root" >&2
+            exit 1
+        fi
+        export DEBIAN_FRONTEND=noninteractive
+        apt-get update -qq
+        apt-get install -y -qq --no-install-recommends "${missing[@]}"
+    fi
+}
+
+build() { # build DIR [cmake options...]
+    local dir=$1; shift
+    cmake -S . -B "$dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo "$@" >/dev/null
+    cmake --build "$dir" -j "$JOBS"
+}
+
+case "${1:-}" in
+reference)
+    install_missing
+    build build
+    ./build/mft run examples/paper/smooth.ini -o results/smooth
+    ;;
+test)
+    install_missing
+    build build -DMFT_WERROR=ON
+    (cd build && ctest --output-on-failure -j "$JOBS")
+    echo "setup: the same suite under AddressSanitizer + UndefinedBehaviorSanitizer"
+    build build-asan -DMFT_WERROR=ON -DMFT_SANITIZE=ON
+    (cd build-asan && ctest --output-on-failure -j "$JOBS")
+    ;;
+*)
+    echo "usage: bash scripts/setup.sh reference|test" >&2
+    exit 2
+    ;;
+esac

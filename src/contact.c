@@ -1,0 +1,618 @@
+/* src/contact.c: the loading–unloading cycle over many asperities (MODEL.md sections 5–7).
+ *
+ * Asperities are kept sorted by gap in structures of arrays with their JKR scales. Every total
+ * (load, area, contact line, number of contacts) is a plain sum of per-asperity contributions
+ * F0_i F̄(ā_i, δ̄_i), evaluated by one function for the three branches (loading, elastic and
+ * viscoelastic unloading); they differ only in how ā_i follows from δ̄_i.
+ *
+ * Works are exact per contact: along the JKR branch ∫F̄ dδ̄ = P(ā₂) − P(ā₁) (mft/jkr.h), along a
+ * Muller path the integrated work W_i. So the loop area H = Σ F0_i δ0_i [P(ā_max,i) − P(ā_in) −
+ * W_i] needs no quadrature of samples; for elastic unloading it reduces to (contacts) × EAH. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_min.h>
+#include <gsl/gsl_roots.h>
+
+#include "internal.h"
+#include "mft/contact.h"
+#include "mft/jkr.h"
+#include "mft/muller.h"
+
+#define ROOT_MAX_ITER 200
+
+enum branch { BRANCH_LOADING, BRANCH_ELASTIC, BRANCH_VISCOELASTIC };
+
+/* A curve being filled: capacity fixed at create. */
+typedef struct {
+    size_t count, capacity;
+    double *delta_m, *force_N, *area_m2, *contact_line_m;
+    size_t *contacts;
+} curve_buffer;
+
+struct mft_contact {
+    mft_material material;
+    double lens_radius_m;
+    size_t curve_points;
+
+    /* asperities sorted by gap (SoA) */
+    size_t count;
+    double *gap_m, *radius_m, *a0_m, *delta0_m, *F0_N;
+
+    /* loaded state */
+    int loaded;
+    mft_loading_result loading;
+    size_t active;         /* contacts at Δ_max: indices 0 .. active−1 */
+    double *a_max_bar;     /* ā_i at Δ_max */
+    double *release_m;     /* Δ where contact i releases on the last unloading */
+
+    /* last unloading */
+    int unloaded;
+    unsigned mode;
+    /* viscoelastic paths, stored compactly: contact i has nodes [offset[i], offset[i+1]) */
+    mft_muller_path *solver;
+    size_t *path_offset, *path_switch;
+    size_t store_count, store_capacity;
+    double *store[6]; /* a, d, da, d2a, dd, d2d */
+
+    curve_buffer load_curve, unload_curve;
+    double *sample_m; /* work array of sample abscissae */
+};
+
+typedef struct {
+    double F, A, L;
+    size_t N;
+} totals;
+
+/* ---- create / free --------------------------------------------------------------------- */
+
+static int curve_alloc(curve_buffer *c, size_t capacity) {
+    c->capacity = capacity;
+    c->count = 0;
+    c->delta_m = malloc(capacity * sizeof(double));
+    c->force_N = malloc(capacity * sizeof(double));
+    c->area_m2 = malloc(capacity * sizeof(double));
+    c->contact_line_m = malloc(capacity * sizeof(double));
+    c->contacts = malloc(capacity * sizeof(size_t));
+    return c->delta_m && c->force_N && c->area_m2 && c->contact_line_m && c->contacts;
+}
+
+static void curve_release(curve_buffer *c) {
+    free(c->delta_m);
+    free(c->force_N);
+    free(c->area_m2);
+    free(c->contact_line_m);
+    free(c->contacts);
+}
+
+typedef struct {
+    double gap;
+    size_t index;
+} gap_key;
+
+static int compare_gap(const void *pa, const void *pb) {
+    const gap_key *a = pa, *b = pb;
+    if (a->gap < b->gap) return -1;
+    if (a->gap > b->gap) return 1;
+    return (a->index > b->index) - (a->index < b->index); /* stable: same order everywhere */
+}
+
+void mft_contact_free(mft_contact *c) {
+    if (c == NULL) return;
+    free(c->gap_m);
+    free(c->radius_m);
+    free(c->a0_m);
+    free(c->delta0_m);
+    free(c->F0_N);
+    free(c->a_max_bar);
+    free(c->release_m);
+    free(c->path_offset);
+    free(c->path_switch);
+    for (int k = 0; k < 6; ++k) free(c->store[k]);
+    mft_muller_path_free(c->solver);
+    curve_release(&c->load_curve);
+    curve_release(&c->unload_curve);
+    free(c->sample_m);
+    free(c);
+}
+
+mft_contact *mft_contact_create(const mft_surface *surface, const mft_material *material,
+                                double lens_radius_m, size_t curve_points, mft_error *err) {
+    if (surface == NULL || material == NULL) {
+        mft__error_set(err, MFT_ERR_INVALID, "contact: NULL surface or material");
+        return NULL;
+    }
+    if (mft_material_check(material, err) != MFT_OK) return NULL;
+    if (!mft__is_positive(lens_radius_m)) {
+        mft__error_set(err, MFT_ERR_RANGE, "contact: lens radius %g m must be finite and > 0",
+                       lens_radius_m);
+        return NULL;
+    }
+    const size_t n = mft_surface_count(surface);
+    if (n == 0) {
+        mft__error_set(err, MFT_ERR_RANGE, "contact: the surface has no asperity");
+        return NULL;
+    }
+    if (curve_points < 10) {
+        mft__error_set(err, MFT_ERR_RANGE, "contact: curve_points = %zu must be >= 10",
+                       curve_points);
+        return NULL;
+    }
+    mft_contact *c = calloc(1, sizeof *c);
+    gap_key *keys = malloc(n * sizeof *keys);
+    if (c == NULL || keys == NULL) goto nomem;
+    c->material = *material;
+    c->lens_radius_m = lens_radius_m;
+    c->curve_points = curve_points;
+    c->count = n;
+    c->gap_m = malloc(n * sizeof(double));
+    c->radius_m = malloc(n * sizeof(double));
+    c->a0_m = malloc(n * sizeof(double));
+    c->delta0_m = malloc(n * sizeof(double));
+    c->F0_N = malloc(n * sizeof(double));
+    c->a_max_bar = malloc(n * sizeof(double));
+    c->release_m = malloc(n * sizeof(double));
+    c->path_offset = malloc((n + 1) * sizeof(size_t));
+    c->path_switch = malloc(n * sizeof(size_t));
+    c->solver = mft_muller_path_create();
+    /* samples: the uniform grid plus one point per release event and the pull-off */
+    const size_t samples = curve_points + n + 2;
+    c->sample_m = malloc(samples * sizeof(double));
+    if (!c->gap_m || !c->radius_m || !c->a0_m || !c->delta0_m || !c->F0_N || !c->a_max_bar ||
+        !c->release_m || !c->path_offset || !c->path_switch || !c->solver || !c->sample_m ||
+        !curve_alloc(&c->load_curve, curve_points + 1) ||
+        !curve_alloc(&c->unload_curve, curve_points + 2 * n + 2))
+        goto nomem;
+
+    /* gaps (MODEL.md section 5): g_i = (h_max − h_i) + r_i²/(2R_L), shifted to min 0 */
+    const double *x = mft_surface_x_m(surface), *y = mft_surface_y_m(surface);
+    const double *h = mft_surface_height_m(surface), *R = mft_surface_radius_m(surface);
+    double h_max = h[0];
+    for (size_t i = 1; i < n; ++i) h_max = fmax(h_max, h[i]);
+    double g_min = INFINITY;
+    for (size_t i = 0; i < n; ++i) {
+        keys[i].gap = (h_max - h[i]) + (x[i] * x[i] + y[i] * y[i]) / (2.0 * lens_radius_m);
+        keys[i].index = i;
+        g_min = fmin(g_min, keys[i].gap);
+    }
+    for (size_t i = 0; i < n; ++i) keys[i].gap -= g_min;
+    qsort(keys, n, sizeof *keys, compare_gap);
+    for (size_t k = 0; k < n; ++k) {
+        const size_t i = keys[k].index;
+        mft_jkr_scales s;
+        if (mft_jkr_scales_compute(R[i], material->reduced_modulus_Pa,
+                                   material->work_of_adhesion_J_m2, &s) != MFT_OK) {
+            mft__error_set(err, MFT_ERR_RANGE, "contact: asperity %zu has radius %g m", i, R[i]);
+            free(keys);
+            mft_contact_free(c);
+            return NULL;
+        }
+        c->gap_m[k] = keys[k].gap;
+        c->radius_m[k] = R[i];
+        c->a0_m[k] = s.a0_m;
+        c->delta0_m[k] = s.delta0_m;
+        c->F0_N[k] = s.F0_N;
+    }
+    free(keys);
+    return c;
+
+nomem:
+    free(keys);
+    mft_contact_free(c);
+    mft__error_set(err, MFT_ERR_NOMEM, "contact: out of memory for %zu asperities", n);
+    return NULL;
+}
+
+/* ---- per-asperity contributions -------------------------------------------------------- */
+
+static void add_contact(const mft_contact *c, size_t i, double a_bar, double d_bar, totals *t) {
+    const double a_m = c->a0_m[i] * a_bar;
+    t->F += c->F0_N[i] * mft_jkr_load_bar(a_bar, d_bar);
+    t->A += MFT__PI * a_m * a_m;
+    t->L += 2.0 * MFT__PI * a_m;
+    t->N += 1;
+}
+
+static mft__path_view path_of(const mft_contact *c, size_t i) {
+    const size_t o = c->path_offset[i];
+    return (mft__path_view){c->path_offset[i + 1] - o, c->path_switch[i], c->store[0] + o,
+                            c->store[1] + o, c->store[2] + o, c->store[3] + o,
+                            c->store[4] + o, c->store[5] + o};
+}
+
+/* Totals at approach Δ on a branch. Loading uses asperities 0 .. limit−1 (those with g_i <= Δ
+ * when limit = count); the unloading branches use the contacts made at Δ_max. */
+static totals totals_at(const mft_contact *c, enum branch b, double delta_m, size_t limit) {
+    totals t = {0.0, 0.0, 0.0, 0};
+    switch (b) {
+    case BRANCH_LOADING:
+        for (size_t i = 0; i < limit && c->gap_m[i] <= delta_m; ++i) {
+            const double d_bar = (delta_m - c->gap_m[i]) / c->delta0_m[i];
+            add_contact(c, i, mft_jkr_a_bar_from_delta_bar(d_bar), d_bar, &t);
+        }
+        break;
+    case BRANCH_ELASTIC:
+        for (size_t i = 0; i < c->active; ++i) {
+            if (delta_m < c->release_m[i]) continue;
+            /* at the release point itself rounding may put δ̄ a hair below δ̄_c */
+            const double d_bar =
+                fmax((delta_m - c->gap_m[i]) / c->delta0_m[i], MFT_JKR_D_FIXED_GRIP);
+            add_contact(c, i, mft_jkr_a_bar_from_delta_bar(d_bar), d_bar, &t);
+        }
+        break;
+    case BRANCH_VISCOELASTIC:
+        for (size_t i = 0; i < c->active; ++i) {
+            if (!(delta_m > c->release_m[i])) continue;
+            const double d_bar = (delta_m - c->gap_m[i]) / c->delta0_m[i];
+            const mft__path_view v = path_of(c, i);
+            const double a_bar = mft__path_view_a_bar(&v, d_bar);
+            if (a_bar > 0.0) add_contact(c, i, a_bar, d_bar, &t);
+        }
+        break;
+    }
+    return t;
+}
+
+/* ---- loading --------------------------------------------------------------------------- */
+
+typedef struct {
+    const mft_contact *c;
+    size_t limit;
+    double target_N;
+} load_target;
+
+static double load_excess(double delta_m, void *vp) {
+    const load_target *lt = vp;
+    return totals_at(lt->c, BRANCH_LOADING, delta_m, lt->limit).F - lt->target_N;
+}
+
+/* First Δ where the equilibrium load reaches target_N. F(Δ) is continuous and increasing
+ * between consecutive contact events and steps down at each, so the first crossing is found by
+ * walking the event intervals and solving inside the first one that ends above the target. */
+static mft_status first_approach_at_load(const mft_contact *c, double target_N, double *out_m,
+                                         mft_error *err) {
+    gsl_root_fsolver *solver = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
+    if (solver == NULL) return mft__error_set(err, MFT_ERR_NOMEM, "contact: out of memory");
+    mft_status status = MFT_OK;
+    for (size_t k = 0; k < c->count; ++k) {
+        load_target lt = {c, k + 1, target_N};
+        const double lo = c->gap_m[k];
+        double hi;
+        if (k + 1 < c->count) {
+            hi = c->gap_m[k + 1];
+            if (!(hi > lo) || load_excess(hi, &lt) < 0.0) continue;
+        } else {
+            /* beyond the last asperity the load grows without bound: bracket by doubling */
+            double step = c->delta0_m[k];
+            hi = lo + step;
+            for (int it = 0; load_excess(hi, &lt) < 0.0; ++it) {
+                if (it > 200 || !isfinite(hi)) {
+                    status = mft__error_set(err, MFT_ERR_NUMERIC,
+                                            "contact: load %g N not reached", target_N);
+                    goto done;
+                }
+                step *= 2.0;
+                hi = lo + step;
+            }
+        }
+        if (load_excess(lo, &lt) >= 0.0) { /* cannot happen after a downward step, but be exact */
+            *out_m = lo;
+            goto done;
+        }
+        gsl_function fn = {load_excess, &lt};
+        if (gsl_root_fsolver_set(solver, &fn, lo, hi) != GSL_SUCCESS) {
+            status = mft__error_set(err, MFT_ERR_NUMERIC, "contact: no bracket for load %g N",
+                                    target_N);
+            goto done;
+        }
+        double x = 0.5 * (lo + hi);
+        for (int it = 0; it < ROOT_MAX_ITER; ++it) {
+            if (gsl_root_fsolver_iterate(solver) != GSL_SUCCESS) break;
+            x = gsl_root_fsolver_root(solver);
+            if (gsl_root_test_interval(gsl_root_fsolver_x_lower(solver),
+                                       gsl_root_fsolver_x_upper(solver), 0.0, 1e-15) ==
+                GSL_SUCCESS)
+                break;
+        }
+        *out_m = x;
+        goto done;
+    }
+    status = mft__error_set(err, MFT_ERR_NUMERIC, "contact: load %g N not reached", target_N);
+done:
+    gsl_root_fsolver_free(solver);
+    return status;
+}
+
+static void curve_push(curve_buffer *cb, double delta_m, totals t) {
+    if (cb->count >= cb->capacity) return; /* capacity is sized at create; never hit */
+    const size_t k = cb->count++;
+    cb->delta_m[k] = delta_m;
+    cb->force_N[k] = t.F;
+    cb->area_m2[k] = t.A;
+    cb->contact_line_m[k] = t.L;
+    cb->contacts[k] = t.N;
+}
+
+mft_status mft_contact_load(mft_contact *c, double max_load_N, mft_loading_result *out,
+                            mft_error *err) {
+    MFT__RETURN_IF(c == NULL || out == NULL, err, MFT_ERR_INVALID, "contact: NULL argument");
+    MFT__RETURN_IF(!mft__is_positive(max_load_N), err, MFT_ERR_RANGE,
+                   "contact: max_load = %g N must be finite and > 0", max_load_N);
+    c->loaded = 0;
+    c->unloaded = 0;
+    gsl_error_handler_t *old = gsl_set_error_handler_off();
+    double delta_max = 0.0;
+    const mft_status st = first_approach_at_load(c, max_load_N, &delta_max, err);
+    gsl_set_error_handler(old);
+    if (st != MFT_OK) return st;
+
+    mft_loading_result r = {0};
+    r.max_load_N = max_load_N;
+    r.delta_max_m = delta_max;
+    const totals t = totals_at(c, BRANCH_LOADING, delta_max, c->count);
+    r.load_at_max_N = t.F;
+    r.contacts_at_max = t.N;
+    r.area_at_max_m2 = t.A;
+    r.contact_line_at_max_m = t.L;
+    c->active = t.N; /* sorted by gap: the first t.N asperities touch */
+    const double P_in = mft_jkr_work_potential_bar(MFT_JKR_A_JUMP_IN);
+    for (size_t i = 0; i < c->active; ++i) {
+        const double d_bar = (delta_max - c->gap_m[i]) / c->delta0_m[i];
+        c->a_max_bar[i] = mft_jkr_a_bar_from_delta_bar(d_bar);
+        r.work_J += c->F0_N[i] * c->delta0_m[i] *
+                    (mft_jkr_work_potential_bar(c->a_max_bar[i]) - P_in);
+    }
+
+    curve_buffer *cb = &c->load_curve;
+    cb->count = 0;
+    const size_t P = c->curve_points;
+    for (size_t j = 0; j < P; ++j) {
+        const double d = j + 1 == P ? delta_max : delta_max * (double)j / (double)(P - 1);
+        curve_push(cb, d, totals_at(c, BRANCH_LOADING, d, c->count));
+    }
+    c->loading = r;
+    c->loaded = 1;
+    *out = r;
+    return MFT_OK;
+}
+
+mft_status mft_contact_probe(mft_contact *c, double load_N, mft_probe_result *out,
+                             mft_error *err) {
+    MFT__RETURN_IF(c == NULL || out == NULL, err, MFT_ERR_INVALID, "contact: NULL argument");
+    MFT__RETURN_IF(!c->loaded, err, MFT_ERR_INVALID, "contact: probe before loading");
+    MFT__RETURN_IF(!(isfinite(load_N) && load_N > 0.0 && load_N <= c->loading.max_load_N), err,
+                   MFT_ERR_RANGE, "contact: probe load %g N must be in (0, max_load = %g N]",
+                   load_N, c->loading.max_load_N);
+    gsl_error_handler_t *old = gsl_set_error_handler_off();
+    double delta = 0.0;
+    const mft_status st = first_approach_at_load(c, load_N, &delta, err);
+    gsl_set_error_handler(old);
+    if (st != MFT_OK) return st;
+    const totals t = totals_at(c, BRANCH_LOADING, delta, c->count);
+    mft_jkr_scales lens;
+    MFT__TRY(mft_jkr_scales_compute(c->lens_radius_m, c->material.reduced_modulus_Pa,
+                                    c->material.work_of_adhesion_J_m2, &lens));
+    const double a_smooth = lens.a0_m * mft_jkr_a_bar_from_load_bar(load_N / lens.F0_N);
+    *out = (mft_probe_result){load_N, delta, t.A, t.L, t.N, MFT__PI * a_smooth * a_smooth,
+                              2.0 * MFT__PI * a_smooth};
+    return MFT_OK;
+}
+
+/* ---- unloading ------------------------------------------------------------------------- */
+
+/* Appends a solved path's nodes (with derivatives) to the compact store. */
+static int store_path(mft_contact *c, size_t i, const mft_muller_path *path) {
+    mft__path_view v;
+    mft__muller_path_view(path, &v);
+    if (c->store_count + v.count > c->store_capacity) {
+        size_t cap = c->store_capacity ? c->store_capacity : 4096;
+        while (cap < c->store_count + v.count) cap *= 2;
+        for (int k = 0; k < 6; ++k) {
+            double *grown = realloc(c->store[k], cap * sizeof(double));
+            if (grown == NULL) return 0;
+            c->store[k] = grown;
+        }
+        c->store_capacity = cap;
+    }
+    const double *src[6] = {v.a, v.d, v.da, v.d2a, v.dd, v.d2d};
+    for (int k = 0; k < 6; ++k)
+        memcpy(c->store[k] + c->store_count, src[k], v.count * sizeof(double));
+    c->path_offset[i] = c->store_count;
+    c->path_switch[i] = v.switch_index;
+    c->store_count += v.count;
+    c->path_offset[i + 1] = c->store_count;
+    return 1;
+}
+
+typedef struct {
+    const mft_contact *c;
+    enum branch b;
+} unload_probe;
+
+static double unload_force(double delta_m, void *vp) {
+    const unload_probe *up = vp;
+    return totals_at(up->c, up->b, delta_m, up->c->count).F;
+}
+
+static int compare_desc(const void *pa, const void *pb) {
+    const double a = *(const double *)pa, b = *(const double *)pb;
+    return (a < b) - (a > b);
+}
+
+/* Pull-off: the lowest sample brackets the minimum with its neighbours; Brent's minimiser
+ * refines it on the continuous total (for elastic unloading a bracket never contains a release,
+ * since releases are samples themselves). */
+static void locate_pull_off(const mft_contact *c, enum branch b, const double *xs, size_t m,
+                            double *F_min, double *x_min) {
+    size_t j = 0;
+    unload_probe up = {c, b};
+    double best = INFINITY;
+    for (size_t k = 0; k < m; ++k) {
+        const double F = unload_force(xs[k], &up);
+        if (F < best) {
+            best = F;
+            j = k;
+        }
+    }
+    *F_min = best;
+    *x_min = xs[j];
+    if (j == 0 || j + 1 >= m) return;
+    /* xs descending: bracket [xs[j+1], xs[j-1]] around xs[j] */
+    const double lo = xs[j + 1], hi = xs[j - 1];
+    const double F_lo = unload_force(lo, &up), F_hi = unload_force(hi, &up);
+    if (b == BRANCH_ELASTIC) {
+        /* a release at xs[j] or xs[j+1] makes the total jump there: minimise only above it */
+        for (size_t i = 0; i < c->active; ++i)
+            if (c->release_m[i] > lo && c->release_m[i] <= xs[j]) return;
+    }
+    if (!(best < F_lo && best < F_hi)) return;
+    gsl_min_fminimizer *fm = gsl_min_fminimizer_alloc(gsl_min_fminimizer_brent);
+    if (fm == NULL) return;
+    gsl_function fn = {unload_force, &up};
+    if (gsl_min_fminimizer_set_with_values(fm, &fn, xs[j], best, lo, F_lo, hi, F_hi) ==
+        GSL_SUCCESS) {
+        for (int it = 0; it < ROOT_MAX_ITER; ++it) {
+            if (gsl_min_fminimizer_iterate(fm) != GSL_SUCCESS) break;
+            if (gsl_min_test_interval(gsl_min_fminimizer_x_lower(fm),
+                                      gsl_min_fminimizer_x_upper(fm), 0.0, 1e-10) == GSL_SUCCESS)
+                break;
+        }
+        const double x = gsl_min_fminimizer_x_minimum(fm), F = unload_force(x, &up);
+        if (F < best) {
+            *F_min = F;
+            *x_min = x;
+        }
+    }
+    gsl_min_fminimizer_free(fm);
+}
+
+mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double tol,
+                              mft_unloading_result *out, mft_error *err) {
+    MFT__RETURN_IF(c == NULL || out == NULL, err, MFT_ERR_INVALID, "contact: NULL argument");
+    MFT__RETURN_IF(!c->loaded, err, MFT_ERR_INVALID, "contact: unload before loading");
+    MFT__RETURN_IF(mode != MFT_UNLOADING_ELASTIC && mode != MFT_UNLOADING_VISCOELASTIC, err,
+                   MFT_ERR_INVALID, "contact: unknown unloading mode %u", mode);
+    const int visco = mode == MFT_UNLOADING_VISCOELASTIC;
+    MFT__RETURN_IF(visco && !mft__is_positive(beta), err, MFT_ERR_RANGE,
+                   "contact: beta = %g must be finite and > 0", beta);
+    c->unloaded = 0;
+    const enum branch b = visco ? BRANCH_VISCOELASTIC : BRANCH_ELASTIC;
+    const double delta_max = c->loading.delta_max_m;
+    mft_unloading_result r = {0};
+    r.mode = mode;
+    r.beta = visco ? beta : NAN;
+    r.work_J = 0.0;
+
+    if (visco) {
+        c->store_count = 0;
+        for (size_t i = 0; i < c->active; ++i) {
+            const double K = mft_muller_K(&c->material, c->radius_m[i], beta);
+            const double d_bar = (delta_max - c->gap_m[i]) / c->delta0_m[i];
+            const mft_status st =
+                mft_muller_path_solve(c->solver, c->material.gent_schultz_n, K, c->a_max_bar[i],
+                                      d_bar, tol);
+            if (st != MFT_OK)
+                return mft__error_set(err, st, "contact: asperity at gap %g m: %s", c->gap_m[i],
+                                      mft_muller_path_error(c->solver));
+            if (!store_path(c, i, c->solver))
+                return mft__error_set(err, MFT_ERR_NOMEM, "contact: out of memory for paths");
+            const mft_muller_summary *s = mft_muller_path_summary(c->solver);
+            c->release_m[i] = c->gap_m[i] + s->delta_bar_detach * c->delta0_m[i];
+            r.work_J += c->F0_N[i] * c->delta0_m[i] * s->work_bar;
+            r.integration_steps += s->steps;
+        }
+    } else {
+        const double P_c = mft_jkr_work_potential_bar(MFT_JKR_A_FIXED_GRIP);
+        for (size_t i = 0; i < c->active; ++i) {
+            c->release_m[i] = c->gap_m[i] + MFT_JKR_D_FIXED_GRIP * c->delta0_m[i];
+            r.work_J += c->F0_N[i] * c->delta0_m[i] *
+                        (mft_jkr_work_potential_bar(c->a_max_bar[i]) - P_c);
+        }
+    }
+    double delta_end = delta_max;
+    for (size_t i = 0; i < c->active; ++i) delta_end = fmin(delta_end, c->release_m[i]);
+    r.delta_at_release_m = delta_end;
+    r.hysteresis_J = c->loading.work_J - r.work_J;
+    c->mode = mode;
+    c->unloaded = 1;
+
+    /* samples: uniform in Δ from Δ_max to the last release, plus every elastic release */
+    const size_t P = c->curve_points;
+    size_t m = 0;
+    for (size_t j = 0; j < P; ++j) {
+        c->sample_m[m++] = j + 1 == P ? delta_end
+                                      : delta_max - (delta_max - delta_end) * (double)j /
+                                                        (double)(P - 1);
+    }
+    if (!visco)
+        for (size_t i = 0; i < c->active; ++i) c->sample_m[m++] = c->release_m[i];
+    qsort(c->sample_m, m, sizeof(double), compare_desc);
+
+    gsl_error_handler_t *old = gsl_set_error_handler_off();
+    double F_min, x_min;
+    locate_pull_off(c, b, c->sample_m, m, &F_min, &x_min);
+    gsl_set_error_handler(old);
+    r.pull_off_N = -F_min;
+    r.delta_at_pull_off_m = x_min;
+
+    /* the curve: samples in order, the pull-off in its place, both sides of each release */
+    curve_buffer *cb = &c->unload_curve;
+    cb->count = 0;
+    int pull_off_written = 0;
+    for (size_t k = 0; k < m; ++k) {
+        const double x = c->sample_m[k];
+        if (!pull_off_written && x_min >= x) {
+            if (x_min > x) curve_push(cb, x_min, totals_at(c, b, x_min, c->count));
+            pull_off_written = 1;
+        }
+        curve_push(cb, x, totals_at(c, b, x, c->count));
+        if (!visco) {
+            /* just below a release: same Δ without the released contacts */
+            int releases = 0;
+            for (size_t i = 0; i < c->active; ++i) releases |= c->release_m[i] == x;
+            if (releases) {
+                totals t = totals_at(c, b, nextafter(x, -INFINITY), c->count);
+                curve_push(cb, x, t);
+            }
+        }
+    }
+    /* the duplicate event abscissae produce duplicate rows: drop exact repeats */
+    size_t w = 0;
+    for (size_t k = 0; k < cb->count; ++k) {
+        if (w > 0 && cb->delta_m[k] == cb->delta_m[w - 1] && cb->force_N[k] == cb->force_N[w - 1] &&
+            cb->contacts[k] == cb->contacts[w - 1])
+            continue;
+        cb->delta_m[w] = cb->delta_m[k];
+        cb->force_N[w] = cb->force_N[k];
+        cb->area_m2[w] = cb->area_m2[k];
+        cb->contact_line_m[w] = cb->contact_line_m[k];
+        cb->contacts[w] = cb->contacts[k];
+        ++w;
+    }
+    cb->count = w;
+    *out = r;
+    return MFT_OK;
+}
+
+static mft_curve curve_view(const curve_buffer *cb) {
+    return (mft_curve){cb->count, cb->delta_m, cb->force_N, cb->area_m2, cb->contact_line_m,
+                       cb->contacts};
+}
+
+mft_curve mft_contact_loading_curve(const mft_contact *c) {
+    return c->loaded ? curve_view(&c->load_curve) : (mft_curve){0};
+}
+
+mft_curve mft_contact_unloading_curve(const mft_contact *c) {
+    return c->unloaded ? curve_view(&c->unload_curve) : (mft_curve){0};
+}
+
+double mft_contact_unloading_load_N(const mft_contact *c, double delta_m) {
+    if (!c->unloaded) return NAN;
+    return totals_at(c, c->mode == MFT_UNLOADING_VISCOELASTIC ? BRANCH_VISCOELASTIC
+                                                              : BRANCH_ELASTIC,
+                     delta_m, c->count)
+        .F;
+}

@@ -1,0 +1,74 @@
+/* src/internal.h: helpers shared by the library's modules, not part of the public API. */
+#ifndef MFT_INTERNAL_H
+#define MFT_INTERNAL_H
+
+#include <stdarg.h>
+#include <stddef.h>
+
+#include "mft/status.h"
+
+#if defined(__GNUC__)
+#define MFT__PRINTF(f, a) __attribute__((format(printf, f, a)))
+#else
+#define MFT__PRINTF(f, a)
+#endif
+
+/* Fills err (when not NULL) with status and a formatted message; returns status. */
+mft_status mft__error_set(mft_error *err, mft_status status, const char *fmt, ...)
+    MFT__PRINTF(3, 4);
+mft_status mft__error_setv(mft_error *err, mft_status status, const char *fmt, va_list ap)
+    MFT__PRINTF(3, 0);
+/* Clears err (when not NULL). */
+void mft__error_clear(mft_error *err);
+
+/* Early return on failure with a message: RETURN_IF(cond, err, code, "fmt", ...). */
+#define MFT__RETURN_IF(cond, err, code, ...)                  \
+    do {                                                      \
+        if (cond) return mft__error_set((err), (code), __VA_ARGS__); \
+    } while (0)
+
+/* Propagates a failed status. */
+#define MFT__TRY(expr)                       \
+    do {                                     \
+        mft_status mft__s = (expr);          \
+        if (mft__s != MFT_OK) return mft__s; \
+    } while (0)
+
+/* π (M_PI is not in strict C11). */
+#define MFT__PI 3.14159265358979323846
+
+/* True for a finite, strictly positive double. */
+int mft__is_positive(double x);
+
+/* Read-only view of a Muller path's nodes (src/muller.c): values and first and second
+ * derivatives of ā(δ̄) before switch_index and of δ̄(ā) from it on. Lets a caller keep many
+ * paths in one compact store and evaluate them with the same dense output. */
+typedef struct mft_muller_path mft_muller_path;
+typedef struct {
+    size_t count, switch_index;
+    const double *a, *d, *da, *d2a, *dd, *d2d;
+} mft__path_view;
+void mft__muller_path_view(const mft_muller_path *path, mft__path_view *view);
+/* ā at δ̄ on the path (quintic Hermite dense output); ā_start above the start, 0 past detachment. */
+double mft__path_view_a_bar(const mft__path_view *path, double delta_bar);
+
+/* ---- output helpers (src/output.c) ---- */
+
+/* A growing text buffer. */
+typedef struct {
+    char *data;
+    size_t length, capacity;
+    int failed; /* out of memory at some append: the content is incomplete */
+} mft__text;
+void mft__text_appendf(mft__text *t, const char *fmt, ...) MFT__PRINTF(2, 3);
+void mft__text_free(mft__text *t);
+
+/* Writes len bytes to path atomically: a temporary file in the same folder, flushed and
+ * fsync'ed, then renamed over path. On failure nothing is left at path that was not there. */
+mft_status mft__write_file_atomic(const char *path, const char *data, size_t len,
+                                  mft_error *err);
+/* Creates a folder (and its parents) if missing. */
+mft_status mft__make_dirs(const char *path, mft_error *err);
+
+
+#endif

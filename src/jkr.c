@@ -1,0 +1,90 @@
+/* src/jkr.c: JKR contact of a sphere on a half-space in Muller's dimensionless variables.
+ *
+ * MODEL.md section 2 (paper eqs. (1), (2), (5)-(7)). Scales: k = πΔγ0/(6E*R), a0 = 3Rk^(1/3),
+ * δ0 = a0²/(3R), F0 = 1.5πRΔγ0. The stable-branch inversion δ̄ -> ā solves 3s⁴ − 2s − δ̄ = 0 for
+ * s = ā^(1/2) >= s_c = 6^(-1/3); see mft_jkr_a_bar_from_delta_bar for why Newton suffices. */
+#include <math.h>
+
+#include "internal.h"
+#include "mft/jkr.h"
+
+mft_status mft_jkr_scales_compute(double radius_m, double reduced_modulus_Pa,
+                                  double work_of_adhesion_J_m2, mft_jkr_scales *out) {
+    if (out == NULL) return MFT_ERR_INVALID;
+    if (!mft__is_positive(radius_m) || !mft__is_positive(reduced_modulus_Pa) ||
+        !mft__is_positive(work_of_adhesion_J_m2))
+        return MFT_ERR_RANGE;
+    const double k = MFT__PI * work_of_adhesion_J_m2 / (6.0 * reduced_modulus_Pa * radius_m);
+    out->a0_m = 3.0 * radius_m * cbrt(k);
+    out->delta0_m = out->a0_m * out->a0_m / (3.0 * radius_m);
+    out->F0_N = 1.5 * MFT__PI * radius_m * work_of_adhesion_J_m2;
+    return MFT_OK;
+}
+
+double mft_jkr_load_bar(double a_bar, double delta_bar) {
+    return 2.0 * a_bar * (delta_bar - a_bar * a_bar);
+}
+
+double mft_jkr_release_rate_bar(double a_bar, double delta_bar) {
+    const double t = 1.0 - delta_bar / (3.0 * a_bar * a_bar);
+    return 2.25 * a_bar * a_bar * a_bar * t * t;
+}
+
+double mft_jkr_equilibrium_delta_bar(double a_bar) { return 3.0 * a_bar * a_bar - 2.0 * sqrt(a_bar); }
+
+double mft_jkr_equilibrium_load_bar(double a_bar) {
+    return 4.0 * a_bar * a_bar * a_bar - 4.0 * a_bar * sqrt(a_bar);
+}
+
+/* s_c = ā_c^(1/2) = 6^(-1/3): where d(3s⁴ − 2s)/ds = 12s³ − 2 vanishes. */
+static double fixed_grip_s(void) { return cbrt(1.0 / 6.0); }
+
+double mft_jkr_a_bar_from_delta_bar(double delta_bar) {
+    const double s_c = fixed_grip_s();
+    const double delta_c = 3.0 * s_c * s_c * s_c * s_c - 2.0 * s_c;
+    if (!isfinite(delta_bar) || delta_bar < delta_c) return NAN;
+    /* f(s) = 3s⁴ − 2s − δ̄ is increasing and convex on [s_c, ∞), so Newton started above the
+     * root decreases monotonically onto it without overshoot. s0 = 1 + (δ̄⁺/3)^(1/4) is above
+     * it: f(s0) >= 1 + 10 (δ̄⁺/3)^(1/4) > 0 since (1+x)⁴ >= 1 + 4x + x⁴. */
+    double s = 1.0 + sqrt(sqrt(fmax(delta_bar, 0.0) / 3.0));
+    for (int it = 0; it < 200; ++it) {
+        const double s2 = s * s;
+        const double f = 3.0 * s2 * s2 - 2.0 * s - delta_bar;
+        const double df = 12.0 * s2 * s - 2.0;
+        if (!(f > 0.0) || !(df > 0.0)) break; /* reached the root to rounding */
+        const double step = f / df;
+        const double next = s - step;
+        if (!(next < s) || next < s_c) { s = fmax(next, s_c); break; }
+        s = next;
+        if (step <= 4.0 * 2.220446049250313e-16 * s) break;
+    }
+    return s * s;
+}
+
+double mft_jkr_a_bar_from_load_bar(double load_bar) {
+    if (!isfinite(load_bar) || load_bar < -1.0) return NAN;
+    const double half = 0.5 * (1.0 + sqrt(1.0 + load_bar));
+    return cbrt(half * half);
+}
+
+double mft_jkr_work_potential_bar(double a_bar) {
+    const double a2 = a_bar * a_bar;
+    return 4.8 * a2 * a2 * a_bar - 8.0 * a2 * a_bar * sqrt(a_bar) + 2.0 * a2;
+}
+
+double mft_jkr_eah_bar(void) {
+    const double a_c = cbrt(1.0 / 36.0);        /* fixed-grip instability */
+    const double a_in = cbrt(4.0 / 9.0);        /* jump-in, (2/3)^(2/3) */
+    return mft_jkr_work_potential_bar(a_c) - mft_jkr_work_potential_bar(a_in);
+}
+
+double mft_jkr_load_N(const mft_jkr_scales *s, double a_m, double delta_m) {
+    return s->F0_N * mft_jkr_load_bar(a_m / s->a0_m, delta_m / s->delta0_m);
+}
+
+double mft_jkr_release_rate_J_m2(const mft_jkr_scales *s, double work_of_adhesion_J_m2,
+                                 double a_m, double delta_m) {
+    return work_of_adhesion_J_m2 * mft_jkr_release_rate_bar(a_m / s->a0_m, delta_m / s->delta0_m);
+}
+
+double mft_jkr_eah_J(const mft_jkr_scales *s) { return mft_jkr_eah_bar() * s->F0_N * s->delta0_m; }

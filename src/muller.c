@@ -1,0 +1,742 @@
+/* src/muller.c: viscoelastic detachment path of one contact (Muller's ODE).
+ *
+ * MODEL.md section 3 (paper eq. (3)). With D = (3ā² − δ̄)² − 4ā = 9ā·g the ODE reads
+ *   dā/dδ̄ = q = K (D / 9ā)^(1/n)          (phase D: independent variable δ̄, while q <= 1)
+ *   dδ̄/dā = p = (1/K) (9ā / D)^(1/n)      (phase A: independent variable ā, down to ā = 0)
+ * Phase A never meets the ā^(-1/n) divergence of q: p -> 0 smoothly as ā -> 0, so the
+ * detachment (ā = 0) is reached exactly as the end point of the integration. q > 0 only while
+ * the crack tip is tensile (3ā² > δ̄) and G > Δγ0 (D > 0); otherwise the contact line sticks.
+ *
+ * Both phases integrate t = −δ̄ or t = −ā forwards with GSL's implicit Bulirsch–Stoer stepper
+ * (bsimp) and the analytic Jacobian: for K -> ∞ (β -> 0, the elastic limit) the ODE is stiff
+ * (ā relaxes onto the JKR branch at a rate ∝ K^n), and an explicit method would stall there.
+ * The second component W carries ∫F̄ dδ̄ so the energy of the path is exact, not a quadrature of
+ * samples. Nodes store value, first and second derivatives, so the dense output is a quintic
+ * Hermite interpolant. The pull-off is where dF̄/dt changes sign from − to +, refined by Brent's
+ * method on the length of a re-integrated sub-step. */
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_odeiv2.h>
+#include <gsl/gsl_min.h>
+#include <gsl/gsl_roots.h>
+
+#include "internal.h"
+#include "mft/jkr.h"
+#include "mft/muller.h"
+
+/* The switch from phase D to phase A happens at the first node with q >= 1; a step ending at
+ * q > Q_OVERSHOOT is redone shorter so that the switch node is well inside both formulations. */
+#define Q_SWITCH 1.0
+#define Q_OVERSHOOT 4.0
+/* Upper bound of accepted steps of one path: far above what any validated case needs
+ * (a few hundred), so hitting it means the integration stalled. */
+#define MAX_STEPS 200000
+#define MAX_RETRIES 200
+/* Steps are also shortened until the dense output's error estimate (quintic against cubic
+ * Hermite at the midpoint) is below DENSE_FACTOR × tol; the quintic's own error is then far
+ * smaller (measured in tests/test_muller.c against the integrated work). */
+#ifndef DENSE_FACTOR
+#define DENSE_FACTOR 1e3
+#endif
+#define BRENT_MAX_ITER 200
+
+enum phase { PHASE_D = 0, PHASE_A = 1 };
+
+typedef struct {
+    double n, inv_n, K;
+} rate_params;
+
+struct mft_muller_path {
+    /* nodes, from the start to detachment */
+    size_t count, capacity;
+    double *a, *d;       /* ā, δ̄ */
+    double *da, *d2a;    /* dā/dδ̄ and d²ā/dδ̄² (phase D nodes and the switch node) */
+    double *dd, *d2d;    /* dδ̄/dā and d²δ̄/dā² (switch node and phase A nodes) */
+    size_t switch_index; /* first node of phase A; intervals before it are phase D */
+    mft_muller_summary summary;
+    char error[MFT_ERROR_MESSAGE_MAX];
+
+    /* GSL work objects, allocated once per path object */
+    rate_params params;
+    double tol; /* tolerance of the current solve */
+    gsl_odeiv2_system sys[2];
+    gsl_odeiv2_step *step;
+    gsl_odeiv2_control *control;
+    gsl_odeiv2_evolve *evolve;
+    gsl_min_fminimizer *brent;
+    gsl_root_fsolver *root;
+};
+
+/* ---- the ODE in both formulations ------------------------------------------------------ */
+
+/* q = dā/dδ̄ and its partial derivatives (phase D formula). On the path g >= 0 always (g starts
+ * at 0 and dg/dδ̄ < 0 while q = 0); below g = 0 the rate is continued as an odd function,
+ * q = −K|g|^(1/n), which no exact solution visits but which keeps the right-hand side smooth
+ * for the implicit stepper's trial points: with max(g, 0) the kink at g = 0 (for n = 1 a jump
+ * of K in ∂q/∂ā) sits a distance O(1/K) from the stiff slow manifold and corrupts the step
+ * error estimates. */
+static void rate_q(const rate_params *p, double a, double d, double *q, double *q_a, double *q_d) {
+    const double t = 3.0 * a * a - d;
+    if (!(a > 0.0) || !(t > 0.0)) { /* compressive crack tip: not on any unloading path */
+        *q = 0.0;
+        *q_a = 0.0;
+        *q_d = 0.0;
+        return;
+    }
+    const double D = t * t - 4.0 * a;
+    const double g = D / (9.0 * a), abs_g = fabs(g);
+    const double dq_dg = p->K * p->inv_n * pow(abs_g, p->inv_n - 1.0); /* finite for n <= 1 */
+    const double magnitude = p->K * pow(abs_g, p->inv_n);
+    *q = g >= 0.0 ? magnitude : -magnitude;
+    const double g_a = (12.0 * a * t - 4.0) / (9.0 * a) - g / a;
+    const double g_d = -2.0 * t / (9.0 * a);
+    *q_a = dq_dg * g_a;
+    *q_d = dq_dg * g_d;
+}
+
+/* p = dδ̄/dā and its partial derivatives (phase A formula); returns 0 where D <= 0. */
+static int rate_p(const rate_params *p, double a, double d, double *pv, double *p_a, double *p_d) {
+    const double t = 3.0 * a * a - d;
+    const double D = t * t - 4.0 * a;
+    if (!(D > 0.0) || !(t > 0.0) || a < 0.0) return 0;
+    const double D_a = 12.0 * a * t - 4.0;
+    const double D_d = -2.0 * t;
+    *pv = pow(9.0 * a / D, p->inv_n) / p->K;
+    /* p/ā = (1/K)(9/D)^(1/n) ā^(1/n − 1): finite at ā = 0 */
+    const double p_over_a = pow(9.0 / D, p->inv_n) * pow(a, p->inv_n - 1.0) / p->K;
+    *p_a = p->inv_n * (p_over_a - *pv * D_a / D);
+    *p_d = -p->inv_n * *pv * D_d / D;
+    return 1;
+}
+
+/* Phase D: t = −δ̄, y = (ā, W). */
+static int rhs_d(double t, const double y[], double f[], void *vp) {
+    const rate_params *p = vp;
+    double q, q_a, q_d;
+    if (!(y[0] > 0.0)) return GSL_FAILURE; /* stage left the domain: GSL retries shorter */
+    rate_q(p, y[0], -t, &q, &q_a, &q_d);
+    f[0] = -q;
+    f[1] = mft_jkr_load_bar(y[0], -t);
+    return GSL_SUCCESS;
+}
+
+static int jac_d(double t, const double y[], double *J, double dfdt[], void *vp) {
+    const rate_params *p = vp;
+    const double a = y[0], d = -t;
+    double q, q_a, q_d;
+    if (!(a > 0.0)) return GSL_FAILURE;
+    rate_q(p, a, d, &q, &q_a, &q_d);
+    J[0] = -q_a;
+    J[1] = 0.0;
+    J[2] = 2.0 * d - 6.0 * a * a;
+    J[3] = 0.0;
+    dfdt[0] = q_d;
+    dfdt[1] = -2.0 * a;
+    return GSL_SUCCESS;
+}
+
+/* Phase A: t = −ā, y = (δ̄, W). The stepper may probe t a rounding error past t1 = 0, hence
+ * ā = max(−t, 0). */
+static int rhs_a(double t, const double y[], double f[], void *vp) {
+    const rate_params *p = vp;
+    const double a = fmax(-t, 0.0);
+    double pv, p_a, p_d;
+    if (!rate_p(p, a, y[0], &pv, &p_a, &p_d)) return GSL_FAILURE;
+    f[0] = -pv;
+    f[1] = mft_jkr_load_bar(a, y[0]) * pv;
+    return GSL_SUCCESS;
+}
+
+static int jac_a(double t, const double y[], double *J, double dfdt[], void *vp) {
+    const rate_params *p = vp;
+    const double a = fmax(-t, 0.0), d = y[0];
+    double pv, p_a, p_d;
+    if (!rate_p(p, a, d, &pv, &p_a, &p_d)) return GSL_FAILURE;
+    const double F = mft_jkr_load_bar(a, d);
+    J[0] = -p_d;
+    J[1] = 0.0;
+    J[2] = 2.0 * a * pv + F * p_d;
+    J[3] = 0.0;
+    dfdt[0] = p_a;
+    dfdt[1] = -((2.0 * d - 6.0 * a * a) * pv + F * p_a);
+    return GSL_SUCCESS;
+}
+
+/* Sign of dF̄/dt along the unloading direction, in the phase's own scaling: negative while the
+ * load grows more tensile, positive after the pull-off. In the stiff limit q carries the
+ * integration error of ā amplified, so this only brackets the pull-off; the load itself is
+ * then minimised. */
+static double load_trend(const rate_params *p, enum phase ph, double a, double d) {
+    if (ph == PHASE_D) {
+        double q, q_a, q_d;
+        rate_q(p, a, d, &q, &q_a, &q_d);
+        return 2.0 * (3.0 * a * a - d) * q - 2.0 * a;
+    }
+    double pv, p_a, p_d;
+    if (!rate_p(p, a, d, &pv, &p_a, &p_d)) return NAN;
+    return 2.0 * (3.0 * a * a - d) - 2.0 * a * pv;
+}
+
+/* ---- object ---------------------------------------------------------------------------- */
+
+mft_muller_path *mft_muller_path_create(void) {
+    mft_muller_path *path = calloc(1, sizeof *path);
+    if (path == NULL) return NULL;
+    path->step = gsl_odeiv2_step_alloc(gsl_odeiv2_step_bsimp, 2);
+    path->control = gsl_odeiv2_control_standard_new(MFT_MULLER_DEFAULT_TOLERANCE,
+                                                    MFT_MULLER_DEFAULT_TOLERANCE, 1.0, 0.0);
+    path->evolve = gsl_odeiv2_evolve_alloc(2);
+    path->brent = gsl_min_fminimizer_alloc(gsl_min_fminimizer_brent);
+    path->root = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
+    if (path->step == NULL || path->control == NULL || path->evolve == NULL ||
+        path->brent == NULL || path->root == NULL) {
+        mft_muller_path_free(path);
+        return NULL;
+    }
+    path->sys[PHASE_D] = (gsl_odeiv2_system){rhs_d, jac_d, 2, &path->params};
+    path->sys[PHASE_A] = (gsl_odeiv2_system){rhs_a, jac_a, 2, &path->params};
+    return path;
+}
+
+void mft_muller_path_free(mft_muller_path *path) {
+    if (path == NULL) return;
+    free(path->a);
+    free(path->d);
+    free(path->da);
+    free(path->d2a);
+    free(path->dd);
+    free(path->d2d);
+    if (path->step) gsl_odeiv2_step_free(path->step);
+    if (path->control) gsl_odeiv2_control_free(path->control);
+    if (path->evolve) gsl_odeiv2_evolve_free(path->evolve);
+    if (path->brent) gsl_min_fminimizer_free(path->brent);
+    if (path->root) gsl_root_fsolver_free(path->root);
+    free(path);
+}
+
+const mft_muller_summary *mft_muller_path_summary(const mft_muller_path *path) {
+    return &path->summary;
+}
+
+const char *mft_muller_path_error(const mft_muller_path *path) { return path->error; }
+
+size_t mft_muller_path_nodes(const mft_muller_path *path, const double **a_bar,
+                             const double **delta_bar) {
+    if (a_bar) *a_bar = path->a;
+    if (delta_bar) *delta_bar = path->d;
+    return path->count;
+}
+
+static mft_status path_fail(mft_muller_path *path, mft_status status, const char *fmt, ...)
+    MFT__PRINTF(3, 4);
+static mft_status path_fail(mft_muller_path *path, mft_status status, const char *fmt, ...) {
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(path->error, sizeof path->error, fmt, ap);
+    va_end(ap);
+    path->count = 0;
+    memset(&path->summary, 0, sizeof path->summary);
+    return status;
+}
+
+/* Grows the node arrays (amortised doubling; the buffers are kept across solves). */
+static int reserve(mft_muller_path *path, size_t need) {
+    if (need <= path->capacity) return 1;
+    size_t cap = path->capacity ? path->capacity : 256;
+    while (cap < need) cap *= 2;
+    double **arrays[] = {&path->a, &path->d, &path->da, &path->d2a, &path->dd, &path->d2d};
+    for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; ++i) {
+        double *grown = realloc(*arrays[i], cap * sizeof(double));
+        if (grown == NULL) return 0;
+        *arrays[i] = grown;
+    }
+    path->capacity = cap;
+    return 1;
+}
+
+/* Quintic Hermite interpolant on [x0, x1] from values, first and second derivatives. */
+static double hermite5(double x0, double x1, double y0, double dy0, double ddy0, double y1,
+                       double dy1, double ddy1, double x) {
+    const double h = x1 - x0, s = (x - x0) / h;
+    const double s2 = s * s, s3 = s2 * s, s4 = s3 * s, s5 = s4 * s;
+    const double h0 = 1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5;
+    const double h1 = s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5;
+    const double h2 = 0.5 * (s2 - 3.0 * s3 + 3.0 * s4 - s5);
+    const double h3 = 10.0 * s3 - 15.0 * s4 + 6.0 * s5;
+    const double h4 = -4.0 * s3 + 7.0 * s4 - 3.0 * s5;
+    const double h5 = 0.5 * (s3 - 2.0 * s4 + s5);
+    return y0 * h0 + h * dy0 * h1 + h * h * ddy0 * h2 + y1 * h3 + h * dy1 * h4 +
+           h * h * ddy1 * h5;
+}
+
+/* How well the interval ending at the last node is interpolated: the quintic Hermite
+ * interpolant against the cubic one at the midpoint, a conservative estimate of the quintic's
+ * error (relative to the scale of the dependent variable). */
+static double interval_interpolation_error(const mft_muller_path *path, enum phase ph) {
+    const size_t k = path->count - 1;
+    double x0, x1, y0, y1, dy0, dy1, ddy0, ddy1;
+    if (ph == PHASE_D) {
+        x0 = path->d[k - 1], x1 = path->d[k], y0 = path->a[k - 1], y1 = path->a[k];
+        dy0 = path->da[k - 1], dy1 = path->da[k], ddy0 = path->d2a[k - 1], ddy1 = path->d2a[k];
+    } else {
+        x0 = path->a[k - 1], x1 = path->a[k], y0 = path->d[k - 1], y1 = path->d[k];
+        dy0 = path->dd[k - 1], dy1 = path->dd[k], ddy0 = path->d2d[k - 1], ddy1 = path->d2d[k];
+    }
+    const double h = x1 - x0;
+    const double cubic = 0.5 * (y0 + y1) + 0.125 * h * (dy0 - dy1);
+    const double quintic = hermite5(x0, x1, y0, dy0, ddy0, y1, dy1, ddy1, 0.5 * (x0 + x1));
+    return fabs(quintic - cubic) / (1.0 + fabs(y1));
+}
+
+/* Partial derivatives of g = (3ā² − δ̄)²/(9ā) − 4/9 up to second order. */
+typedef struct {
+    double a, d, aa, ad, dd;
+} g_partials;
+
+static g_partials g_derivatives(double a, double d) {
+    const double t = 3.0 * a * a - d;
+    return (g_partials){4.0 * t / 3.0 - t * t / (9.0 * a * a), -2.0 * t / (9.0 * a),
+                        8.0 * a - 4.0 * t / (3.0 * a) + 2.0 * t * t / (9.0 * a * a * a),
+                        -4.0 / 3.0 + 2.0 * t / (9.0 * a * a), 2.0 / (9.0 * a)};
+}
+
+/* First and second derivatives of the path at a node, for the dense output. Where the ODE is
+ * stiff the rate computed from the state, q(ā, δ̄), carries the state's integration error
+ * amplified by |∂q/∂ā|, so the slope and curvature are taken from the slow manifold instead:
+ * along the path q = K g^(1/n) varies slowly, so g_a ā' + g_d = q'/(dq/dg) gives
+ *   ā' = −g_d/g_a + ā''/q_a,   ā'' = −(g_aa ā'² + 2 g_ad ā' + g_dd)/g_a   (to O(1/q_a)),
+ * well conditioned exactly where the direct formula is not. Phase A is the same with the roles
+ * of ā and δ̄ exchanged. The switch is where both estimates have equal error, |∂q/∂ā|² tol ≈ 1. */
+static void node_derivatives(const mft_muller_path *path, enum phase ph, double a, double d,
+                             double *y1, double *y2) {
+    if (ph == PHASE_D) {
+        double q, q_a, q_d;
+        rate_q(&path->params, a, d, &q, &q_a, &q_d);
+        if (q_a * q_a * path->tol * (1.0 + a) <= 1.0) {
+            *y1 = q;
+            *y2 = q_a * q + q_d; /* d²ā/dδ̄² along the path */
+            return;
+        }
+        const g_partials g = g_derivatives(a, d);
+        const double s = -g.d / g.a;
+        const double c = -(g.aa * s * s + 2.0 * g.ad * s + g.dd) / g.a;
+        *y1 = s + c / q_a;
+        *y2 = c;
+        return;
+    }
+    double pv, p_a, p_d;
+    if (!rate_p(&path->params, a, d, &pv, &p_a, &p_d)) {
+        *y1 = *y2 = NAN;
+        return;
+    }
+    if (p_d * p_d * path->tol * (1.0 + fabs(d)) <= 1.0) {
+        *y1 = pv;
+        *y2 = p_a + p_d * pv; /* d²δ̄/dā² along the path */
+        return;
+    }
+    const g_partials g = g_derivatives(a, d);
+    const double s = -g.a / g.d;
+    const double c = -(g.dd * s * s + 2.0 * g.ad * s + g.aa) / g.d;
+    *y1 = s + c / p_d;
+    *y2 = c;
+}
+
+/* Appends a node with the derivatives of its phase (both at the switch node). */
+static int push_node(mft_muller_path *path, double a, double d, enum phase ph, int both) {
+    if (!reserve(path, path->count + 1)) return 0;
+    const size_t k = path->count++;
+    path->a[k] = a;
+    path->d[k] = d;
+    path->da[k] = path->d2a[k] = path->dd[k] = path->d2d[k] = NAN;
+    if (ph == PHASE_D || both) {
+        node_derivatives(path, PHASE_D, a, d, &path->da[k], &path->d2a[k]);
+        if (both) {
+            const double q = path->da[k];
+            path->dd[k] = 1.0 / q;
+            path->d2d[k] = -path->d2a[k] / (q * q * q);
+        }
+    } else {
+        node_derivatives(path, PHASE_A, a, d, &path->dd[k], &path->d2d[k]);
+    }
+    return 1;
+}
+
+/* ---- integration helpers --------------------------------------------------------------- */
+
+static void reset_stepper(mft_muller_path *path) {
+    gsl_odeiv2_step_reset(path->step);
+    gsl_odeiv2_evolve_reset(path->evolve);
+}
+
+/* Integrates phase ph from (t0, y0) exactly to t1 > t0 into y. */
+static int integrate_to(mft_muller_path *path, enum phase ph, double t0, const double y0[2],
+                        double t1, double y[2]) {
+    double t = t0, h = t1 - t0;
+    y[0] = y0[0];
+    y[1] = y0[1];
+    reset_stepper(path);
+    for (int it = 0; t < t1 && it < MAX_STEPS; ++it) {
+        if (gsl_odeiv2_evolve_apply(path->evolve, path->control, path->step, &path->sys[ph], &t,
+                                    t1, &h, y) != GSL_SUCCESS)
+            return 0;
+    }
+    return t >= t1;
+}
+
+/* One integration interval: its phase, start state and end point. */
+typedef struct {
+    enum phase ph;
+    double t0, y0[2], t1;
+} interval;
+
+static void phase_point(enum phase ph, double t, const double y[2], double *a, double *d) {
+    if (ph == PHASE_D) {
+        *a = y[0];
+        *d = -t;
+    } else {
+        *a = -t;
+        *d = y[0];
+    }
+}
+
+/* The path over two consecutive intervals, parametrised by u in [−1, 1] (u = 0 their common
+ * node), each interval in its own phase: so a bracket may straddle the switch. */
+typedef struct {
+    mft_muller_path *path;
+    const interval *iv[2];
+    double a, d; /* point of the last evaluation */
+    int ok;
+} load_probe;
+
+static double load_at(double u, void *vp) {
+    load_probe *pr = vp;
+    const interval *iv = u <= 0.0 ? pr->iv[0] : pr->iv[1];
+    const double frac = u <= 0.0 ? 1.0 + u : u;
+    double y[2] = {iv->y0[0], iv->y0[1]};
+    const double t = iv->t0 + frac * (iv->t1 - iv->t0);
+    if (frac > 0.0 && !integrate_to(pr->path, iv->ph, iv->t0, iv->y0, t, y)) {
+        pr->ok = 0;
+        return NAN;
+    }
+    phase_point(iv->ph, frac > 0.0 ? t : iv->t0, y, &pr->a, &pr->d);
+    return mft_jkr_load_bar(pr->a, pr->d);
+}
+
+/* Candidate pull-off: the load at (a, d) if it is the most tensile so far. */
+static void pull_off_candidate(mft_muller_path *path, double a, double d) {
+    const double F = mft_jkr_load_bar(a, d);
+    if (-F > path->summary.pull_off_bar) {
+        path->summary.pull_off_bar = -F;
+        path->summary.delta_bar_pull_off = d;
+        path->summary.a_bar_pull_off = a;
+    }
+}
+
+static double trend_at(double u, void *vp) {
+    load_probe *pr = vp;
+    load_at(u, pr);
+    return load_trend(&pr->path->params, u <= 0.0 ? pr->iv[0]->ph : pr->iv[1]->ph, pr->a, pr->d);
+}
+
+/* Minimises the load over u in [lo, hi] from a guess u0 lower than both ends (Brent), and
+ * offers the minimum as the pull-off. */
+static int minimise_load(mft_muller_path *path, load_probe *pr, double lo, double u0, double hi,
+                         double tol) {
+    gsl_function fn = {load_at, pr};
+    const double F_lo = load_at(lo, pr), F_hi = load_at(hi, pr), F0 = load_at(u0, pr);
+    if (!pr->ok) return 0;
+    pull_off_candidate(path, pr->a, pr->d);
+    if (!(F0 < F_lo && F0 < F_hi)) return 1; /* no interior minimum to resolve */
+    if (gsl_min_fminimizer_set_with_values(path->brent, &fn, u0, F0, lo, F_lo, hi, F_hi) !=
+        GSL_SUCCESS)
+        return 0;
+    for (int it = 0; it < BRENT_MAX_ITER; ++it) {
+        if (gsl_min_fminimizer_iterate(path->brent) != GSL_SUCCESS || !pr->ok) return 0;
+        if (gsl_min_test_interval(gsl_min_fminimizer_x_lower(path->brent),
+                                  gsl_min_fminimizer_x_upper(path->brent), fmax(tol, 1e-10),
+                                  0.0) == GSL_SUCCESS)
+            break;
+    }
+    const double u_min = gsl_min_fminimizer_x_minimum(path->brent);
+    /* the minimiser's own bracket is only good to ~sqrt(ε): widen it for the trend's root */
+    const double w = 1e-5 * (hi - lo);
+    const double u_lo = fmax(lo, u_min - w), u_hi = fmin(hi, u_min + w);
+    const double F_min = load_at(u_min, pr);
+    if (!pr->ok) return 0;
+    pull_off_candidate(path, pr->a, pr->d);
+    /* A minimiser places the minimum only to ~sqrt(ε) since the load is flat there; the root of
+     * the trend places it to ε where the trend is well conditioned (not in the stiff limit).
+     * Keep the root's location only if its load is as low as the minimiser's. */
+    if (trend_at(u_lo, pr) < 0.0 && trend_at(u_hi, pr) > 0.0 && pr->ok) {
+        gsl_function tf = {trend_at, pr};
+        if (gsl_root_fsolver_set(path->root, &tf, u_lo, u_hi) != GSL_SUCCESS) return 0;
+        for (int it = 0; it < BRENT_MAX_ITER; ++it) {
+            if (gsl_root_fsolver_iterate(path->root) != GSL_SUCCESS || !pr->ok) return 0;
+            if (gsl_root_test_interval(gsl_root_fsolver_x_lower(path->root),
+                                       gsl_root_fsolver_x_upper(path->root), 1e-15, 0.0) ==
+                GSL_SUCCESS)
+                break;
+        }
+        const double F_root = load_at(gsl_root_fsolver_root(path->root), pr);
+        if (!pr->ok) return 0;
+        if (F_root <= F_min + 1e-13 * fabs(F_min) && -F_root >= path->summary.pull_off_bar -
+                                                                   1e-13 * fabs(F_min)) {
+            path->summary.pull_off_bar = fmax(-F_root, path->summary.pull_off_bar);
+            path->summary.delta_bar_pull_off = pr->d;
+            path->summary.a_bar_pull_off = pr->a;
+        }
+    }
+    return 1;
+}
+
+
+/* The pull-off lies near the node between intervals iv0 and iv1: either that node's load is
+ * below both neighbours' (local_min), or the load's trend changes sign inside iv1. */
+static int refine_pull_off(mft_muller_path *path, const interval *iv0, const interval *iv1,
+                           int local_min, double tol) {
+    load_probe pr = {path, {iv0, iv1}, 0.0, 0.0, 1};
+    if (local_min) return minimise_load(path, &pr, -1.0, 0.0, 1.0, tol);
+    /* trend bracket in iv1: its root is a guess close to the minimum */
+    gsl_function fn = {trend_at, &pr};
+    if (gsl_root_fsolver_set(path->root, &fn, 0.0, 1.0) != GSL_SUCCESS) return 0;
+    for (int it = 0; it < BRENT_MAX_ITER; ++it) {
+        if (gsl_root_fsolver_iterate(path->root) != GSL_SUCCESS || !pr.ok) return 0;
+        if (gsl_root_test_interval(gsl_root_fsolver_x_lower(path->root),
+                                   gsl_root_fsolver_x_upper(path->root), 1e-3, 0.0) ==
+            GSL_SUCCESS)
+            break;
+    }
+    const double u0 = gsl_root_fsolver_root(path->root);
+    if (!(u0 > 0.0 && u0 < 1.0)) return 1;
+    return minimise_load(path, &pr, 0.0, u0, 1.0, tol);
+}
+
+/* ---- solve ----------------------------------------------------------------------------- */
+
+/* Bookkeeping after each accepted interval: the node it ends in is a candidate, and a node
+ * lower than both neighbours brackets the pull-off between the last two intervals. */
+typedef struct {
+    interval prev, cur;
+    int have_prev;
+} tracker;
+
+static int track_interval(mft_muller_path *path, tracker *tr, double tol) {
+    const size_t k = path->count - 1; /* node the current interval ends in */
+    pull_off_candidate(path, path->a[k], path->d[k]);
+    if (tr->have_prev && k >= 2) {
+        const double F0 = mft_jkr_load_bar(path->a[k - 2], path->d[k - 2]);
+        const double F1 = mft_jkr_load_bar(path->a[k - 1], path->d[k - 1]);
+        const double F2 = mft_jkr_load_bar(path->a[k], path->d[k]);
+        const int local_min = F1 < F0 && F1 < F2;
+        const interval *c = &tr->cur;
+        double a0, d0, a1, d1, y1[2] = {NAN, NAN};
+        phase_point(c->ph, c->t0, c->y0, &a0, &d0);
+        a1 = path->a[k];
+        d1 = path->d[k];
+        (void)y1;
+        const int trend_change = load_trend(&path->params, c->ph, a0, d0) < 0.0 &&
+                                 load_trend(&path->params, c->ph, a1, d1) >= 0.0;
+        if (local_min || trend_change) {
+            if (!refine_pull_off(path, &tr->prev, &tr->cur, local_min, tol)) return 0;
+            reset_stepper(path);
+        }
+    }
+    tr->prev = tr->cur;
+    tr->have_prev = 1;
+    return 1;
+}
+
+/* Integrates one phase from (t, y): phase D until q >= Q_SWITCH, phase A exactly to t = 0.
+ * A step is redone shorter when it fails, leaves the domain, overshoots the switch (q >
+ * Q_OVERSHOOT) or is accurate at its nodes but not between them (dense output). */
+static mft_status integrate_phase(mft_muller_path *path, enum phase ph, double t, double y[2],
+                                  tracker *tr, size_t *steps, double tol) {
+    const double t_end = ph == PHASE_D ? 1e300 : 0.0; /* phase D: the controller limits steps */
+    const double dense_tol = DENSE_FACTOR * tol;
+    double h = ph == PHASE_D ? 1e-3 * (1.0 + fabs(t)) : 1e-2 * fabs(t);
+    int retries = 0;
+    reset_stepper(path);
+    while (ph == PHASE_D || t < 0.0) {
+        if (++*steps > MAX_STEPS) return MFT_ERR_NOCONV;
+        const double t_prev = t, y_prev[2] = {y[0], y[1]};
+        const int st = gsl_odeiv2_evolve_apply(path->evolve, path->control, path->step,
+                                               &path->sys[ph], &t, t_end, &h, y);
+        double a, d;
+        phase_point(ph, t, y, &a, &d);
+        int ok = st == GSL_SUCCESS && isfinite(y[0]) && isfinite(y[1]) && a >= 0.0;
+        int switching = 0;
+        if (ok && ph == PHASE_D) {
+            double q = NAN, q_a, q_d;
+            if (a > 0.0) rate_q(&path->params, a, d, &q, &q_a, &q_d);
+            ok = q <= Q_OVERSHOOT;
+            switching = q >= Q_SWITCH;
+        }
+        if (ok) {
+            if (!push_node(path, a, d, ph, switching)) return MFT_ERR_NOMEM;
+            if (interval_interpolation_error(path, ph) > dense_tol) {
+                path->count--;
+                ok = 0;
+            }
+        }
+        if (!ok) {
+            if (++retries > MAX_RETRIES) return MFT_ERR_NOCONV;
+            h = (t > t_prev ? 0.5 * (t - t_prev) : 0.25 * fabs(h));
+            t = t_prev;
+            y[0] = y_prev[0];
+            y[1] = y_prev[1];
+            reset_stepper(path);
+            continue;
+        }
+        retries = 0;
+        tr->cur = (interval){ph, t_prev, {y_prev[0], y_prev[1]}, t};
+        if (!track_interval(path, tr, tol)) return MFT_ERR_NUMERIC;
+        if (switching) break;
+    }
+    return MFT_OK;
+}
+
+mft_status mft_muller_path_solve(mft_muller_path *path, double n, double K, double a_bar_start,
+                                 double delta_bar_start, double tol) {
+    if (path == NULL) return MFT_ERR_INVALID;
+    path->error[0] = '\0';
+    path->count = 0;
+    path->switch_index = 0;
+    memset(&path->summary, 0, sizeof path->summary);
+    if (tol == 0.0) tol = MFT_MULLER_DEFAULT_TOLERANCE;
+    if (!(n > 0.0 && n <= 1.0))
+        return path_fail(path, MFT_ERR_RANGE, "muller: exponent n = %g must be in (0, 1]", n);
+    if (!mft__is_positive(K))
+        return path_fail(path, MFT_ERR_RANGE, "muller: K = %g must be finite and > 0", K);
+    if (!mft__is_positive(a_bar_start) || !isfinite(delta_bar_start))
+        return path_fail(path, MFT_ERR_RANGE,
+                         "muller: start (a_bar = %g, delta_bar = %g) must have a_bar > 0",
+                         a_bar_start, delta_bar_start);
+    if (!(tol >= 1e-14 && tol <= 1e-3))
+        return path_fail(path, MFT_ERR_RANGE, "muller: tolerance %g must be in [1e-14, 1e-3]",
+                         tol);
+
+    gsl_error_handler_t *old_handler = gsl_set_error_handler_off();
+    path->params = (rate_params){n, 1.0 / n, K};
+    gsl_odeiv2_control_init(path->control, 1e-3 * tol, tol, 1.0, 0.0);
+    path->tol = tol;
+    mft_muller_summary *sum = &path->summary;
+    sum->a_bar_start = a_bar_start;
+    sum->delta_bar_start = delta_bar_start;
+    tracker tr = {.have_prev = 0};
+    mft_status st = MFT_OK;
+    size_t steps = 0;
+    double t = -delta_bar_start, y[2] = {a_bar_start, 0.0};
+    if (!push_node(path, a_bar_start, delta_bar_start, PHASE_D, 0)) goto out_of_memory;
+    pull_off_candidate(path, a_bar_start, delta_bar_start);
+
+    /* Sticking: with G < Δγ0 (or a compressive crack tip) ā stays put until G = Δγ0. The load
+     * is linear in δ̄ there, so the work is exact. */
+    const double d_eq = mft_jkr_equilibrium_delta_bar(a_bar_start);
+    if (delta_bar_start > d_eq) {
+        const double a = a_bar_start, u0 = delta_bar_start - a * a, u1 = d_eq - a * a;
+        tr.cur = (interval){PHASE_D, t, {y[0], y[1]}, -d_eq};
+        y[1] = a * (u0 * u0 - u1 * u1);
+        t = -d_eq;
+        if (!push_node(path, a, d_eq, PHASE_D, 0)) goto out_of_memory;
+        if (!track_interval(path, &tr, tol)) goto numeric;
+    }
+
+    /* Phase D: t = −δ̄ until q >= Q_SWITCH; phase A: t = −ā from the switch node exactly to
+     * t = 0 (detachment). */
+    st = integrate_phase(path, PHASE_D, t, y, &tr, &steps, tol);
+    if (st != MFT_OK) goto failed;
+    path->switch_index = path->count - 1;
+    const size_t k = path->switch_index;
+    double ya[2] = {path->d[k], y[1]};
+    st = integrate_phase(path, PHASE_A, -path->a[k], ya, &tr, &steps, tol);
+    if (st != MFT_OK) goto failed;
+    path->a[path->count - 1] = 0.0; /* t = 0 exactly, written as such */
+    sum->delta_bar_detach = ya[0];
+    sum->work_bar = ya[1];
+    sum->steps = steps;
+    gsl_set_error_handler(old_handler);
+    return MFT_OK;
+
+out_of_memory:
+    st = MFT_ERR_NOMEM;
+    goto failed;
+numeric:
+    st = MFT_ERR_NUMERIC;
+failed:
+    gsl_set_error_handler(old_handler);
+    if (st == MFT_ERR_NOMEM)
+        return path_fail(path, st, "muller: out of memory storing %zu path nodes", path->count);
+    if (st == MFT_ERR_NOCONV)
+        return path_fail(path, st,
+                         "muller: integration stalled after %zu steps (n = %g, K = %g, start "
+                         "a_bar = %g, delta_bar = %g)",
+                         steps, n, K, a_bar_start, delta_bar_start);
+    return path_fail(path, MFT_ERR_NUMERIC,
+                     "muller: integration failed near a_bar = %g, delta_bar = %g (n = %g, K = %g, "
+                     "start a_bar = %g, delta_bar = %g)",
+                     path->a[path->count - 1], path->d[path->count - 1], n, K, a_bar_start,
+                     delta_bar_start);
+}
+
+/* ---- dense output ---------------------------------------------------------------------- */
+
+void mft__muller_path_view(const mft_muller_path *path, mft__path_view *view) {
+    *view = (mft__path_view){path->count, path->switch_index, path->a,  path->d,
+                             path->da,    path->d2a,         path->dd, path->d2d};
+}
+
+double mft_muller_path_a_bar(const mft_muller_path *path, double delta_bar) {
+    mft__path_view v;
+    mft__muller_path_view(path, &v);
+    return mft__path_view_a_bar(&v, delta_bar);
+}
+
+double mft__path_view_a_bar(const mft__path_view *path, double delta_bar) {
+    const size_t n = path->count;
+    if (n == 0 || !isfinite(delta_bar)) return NAN;
+    if (delta_bar >= path->d[0]) return path->a[0];
+    if (delta_bar <= path->d[n - 1]) return 0.0;
+    /* δ̄ decreases along the nodes: find k with d[k] >= δ̄ > d[k+1] */
+    size_t lo = 0, hi = n - 1;
+    while (hi - lo > 1) {
+        const size_t mid = lo + (hi - lo) / 2;
+        if (path->d[mid] >= delta_bar)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    const size_t k = lo;
+    if (k + 1 <= path->switch_index)
+        return hermite5(path->d[k], path->d[k + 1], path->a[k], path->da[k], path->d2a[k],
+                        path->a[k + 1], path->da[k + 1], path->d2a[k + 1], delta_bar);
+    /* phase A interval: δ̄(ā) is the interpolant; invert it by safeguarded regula falsi
+     * (Illinois), δ̄ increasing in ā on [a[k+1], a[k]]. */
+    double a_lo = path->a[k + 1], a_hi = path->a[k];
+    double f_lo = path->d[k + 1] - delta_bar, f_hi = path->d[k] - delta_bar;
+    int side = 0;
+    double a = a_lo;
+    for (int it = 0; it < 100; ++it) {
+        a = (a_lo * f_hi - a_hi * f_lo) / (f_hi - f_lo);
+        if (!(a > a_lo && a < a_hi)) a = 0.5 * (a_lo + a_hi);
+        const double f = hermite5(path->a[k + 1], path->a[k], path->d[k + 1], path->dd[k + 1],
+                                  path->d2d[k + 1], path->d[k], path->dd[k], path->d2d[k], a) -
+                         delta_bar;
+        if (f == 0.0 || a_hi - a_lo <= 1e-15 * a_hi) break;
+        if (f < 0.0) {
+            a_lo = a;
+            f_lo = f;
+            if (side == -1) f_hi *= 0.5;
+            side = -1;
+        } else {
+            a_hi = a;
+            f_hi = f;
+            if (side == 1) f_lo *= 0.5;
+            side = 1;
+        }
+    }
+    return a;
+}

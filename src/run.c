@@ -1,0 +1,416 @@
+/* src/run.c: a scenario's study (every list combination × realization) and its files.
+ *
+ * The output contract (docs/cli.md): summary.json with the inputs in SI, the smooth-lens
+ * reference values (F_po,JKR = 1.5πR_LΔγ0 and its EAH), one object per cycle and the mean and
+ * standard deviation over realizations; curves/<run>.csv with both branches of each cycle.
+ * Every file is written atomically, summary.json last, so a folder with a summary is complete. */
+#include <locale.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cjson/cJSON.h>
+
+#include "internal.h"
+#include "mft/contact.h"
+#include "mft/jkr.h"
+#include "mft/run.h"
+#include "mft/surface.h"
+
+/* One unloading of the protocol: elastic, or viscoelastic at one rate. */
+typedef struct {
+    unsigned mode;
+    double velocity_m_s; /* NaN when elastic or when beta was given directly */
+    double beta;         /* NaN when elastic */
+} unloading_spec;
+
+static size_t unloading_specs(const mft_scenario *sc, unloading_spec *out) {
+    size_t n = 0;
+    if (sc->protocol.unloading & MFT_UNLOADING_ELASTIC)
+        out[n++] = (unloading_spec){MFT_UNLOADING_ELASTIC, NAN, NAN};
+    if (sc->protocol.unloading & MFT_UNLOADING_VISCOELASTIC) {
+        if (sc->protocol.beta_count > 0) {
+            for (size_t j = 0; j < sc->protocol.beta_count; ++j)
+                out[n++] = (unloading_spec){MFT_UNLOADING_VISCOELASTIC, NAN, sc->protocol.beta[j]};
+        } else {
+            for (size_t j = 0; j < sc->protocol.velocity_count; ++j) {
+                const double v = sc->protocol.velocity_m_s[j];
+                out[n++] = (unloading_spec){
+                    MFT_UNLOADING_VISCOELASTIC, v,
+                    mft_beta_from_velocity(&sc->material, v, sc->protocol.velocity_factor)};
+            }
+        }
+    }
+    return n;
+}
+
+size_t mft_run_cycle_count(const mft_scenario *sc) {
+    unloading_spec specs[MFT_SCENARIO_LIST_MAX + 1];
+    return (size_t)sc->surface.realizations * sc->protocol.max_load_count *
+           unloading_specs(sc, specs);
+}
+
+/* ---- formatting ------------------------------------------------------------------------ */
+
+/* %.17g with '.' whatever the caller's locale (round trip exact). */
+static void append_double(mft__text *t, double x) {
+    char buf[64];
+    snprintf(buf, sizeof buf, "%.17g", x);
+    const char *dp = localeconv()->decimal_point;
+    if (dp != NULL && dp[0] != '.' && dp[0] != '\0') {
+        char *p = strchr(buf, dp[0]);
+        if (p) *p = '.';
+    }
+    mft__text_appendf(t, "%s", buf);
+}
+
+static int curve_finite(mft_curve c) {
+    for (size_t k = 0; k < c.count; ++k)
+        if (!isfinite(c.delta_m[k]) || !isfinite(c.force_N[k]) || !isfinite(c.area_m2[k]) ||
+            !isfinite(c.contact_line_m[k]))
+            return 0;
+    return 1;
+}
+
+static void append_curve(mft__text *t, const char *phase, mft_curve c) {
+    for (size_t k = 0; k < c.count; ++k) {
+        mft__text_appendf(t, "%s,", phase);
+        append_double(t, c.delta_m[k]);
+        mft__text_appendf(t, ",");
+        append_double(t, c.force_N[k]);
+        mft__text_appendf(t, ",");
+        append_double(t, c.area_m2[k]);
+        mft__text_appendf(t, ",");
+        append_double(t, c.contact_line_m[k]);
+        mft__text_appendf(t, ",%zu\n", c.contacts[k]);
+    }
+}
+
+static mft_status write_curves(const char *path, mft_curve loading, mft_curve unloading,
+                               mft_error *err) {
+    if (!curve_finite(loading) || !curve_finite(unloading))
+        return mft__error_set(err, MFT_ERR_NUMERIC, "run: non-finite value in the curves of %s",
+                              path);
+    mft__text t = {0};
+    mft__text_appendf(&t, "phase,delta_m,force_N,area_m2,contact_line_m,contacts\n");
+    append_curve(&t, "loading", loading);
+    append_curve(&t, "unloading", unloading);
+    mft_status st = t.failed ? mft__error_set(err, MFT_ERR_NOMEM, "run: out of memory for %s",
+                                              path)
+                             : mft__write_file_atomic(path, t.data, t.length, err);
+    mft__text_free(&t);
+    return st;
+}
+
+/* cJSON turns NaN into null silently: every number goes through here and is checked. */
+static int add_number(cJSON *obj, const char *name, double x, int *bad) {
+    if (!isfinite(x)) *bad = 1;
+    return cJSON_AddNumberToObject(obj, name, x) != NULL;
+}
+
+static cJSON *number_list(const double *xs, size_t n) {
+    cJSON *a = cJSON_CreateArray();
+    for (size_t k = 0; a && k < n; ++k) cJSON_AddItemToArray(a, cJSON_CreateNumber(xs[k]));
+    return a;
+}
+
+/* A surface parameter the scenario did not give (0) is written as null. */
+static void add_given(cJSON *obj, const char *name, double x) {
+    if (x > 0.0)
+        cJSON_AddNumberToObject(obj, name, x);
+    else
+        cJSON_AddNullToObject(obj, name);
+}
+
+static cJSON *scenario_json(const mft_scenario *sc) {
+    cJSON *s = cJSON_CreateObject();
+    cJSON_AddStringToObject(s, "source", sc->source);
+    cJSON *m = cJSON_AddObjectToObject(s, "material");
+    cJSON_AddNumberToObject(m, "reduced_modulus_Pa", sc->material.reduced_modulus_Pa);
+    cJSON_AddNumberToObject(m, "work_of_adhesion_J_m2", sc->material.work_of_adhesion_J_m2);
+    cJSON_AddNumberToObject(m, "gent_schultz_c", sc->material.gent_schultz_c);
+    cJSON_AddNumberToObject(m, "gent_schultz_n", sc->material.gent_schultz_n);
+    cJSON *ind = cJSON_AddObjectToObject(s, "indenter");
+    cJSON_AddNumberToObject(ind, "radius_m", sc->indenter_radius_m);
+    cJSON *su = cJSON_AddObjectToObject(s, "surface");
+    cJSON_AddStringToObject(su, "kind", mft_surface_kind_name(sc->surface.kind));
+    if (sc->surface.file[0])
+        cJSON_AddStringToObject(su, "file", sc->surface.file);
+    else
+        cJSON_AddNullToObject(su, "file");
+    add_given(su, "side_m", sc->surface.side_m);
+    add_given(su, "density_m2", sc->surface.density_m2);
+    add_given(su, "height_mean_m", sc->surface.height_mean_m);
+    cJSON_AddNumberToObject(su, "height_sigma_m", sc->surface.height_sigma_m);
+    add_given(su, "radius_min_m", sc->surface.radius_min_m);
+    add_given(su, "radius_max_m", sc->surface.radius_max_m);
+    cJSON_AddNumberToObject(su, "seed", (double)sc->surface.seed);
+    cJSON_AddNumberToObject(su, "realizations", sc->surface.realizations);
+    cJSON *p = cJSON_AddObjectToObject(s, "protocol");
+    cJSON_AddItemToObject(p, "max_load_N",
+                          number_list(sc->protocol.max_load_N, sc->protocol.max_load_count));
+    cJSON_AddItemToObject(p, "velocity_m_s",
+                          number_list(sc->protocol.velocity_m_s, sc->protocol.velocity_count));
+    cJSON_AddNumberToObject(p, "velocity_factor", sc->protocol.velocity_factor);
+    if (sc->protocol.beta_count > 0)
+        cJSON_AddItemToObject(p, "beta", number_list(sc->protocol.beta, sc->protocol.beta_count));
+    else
+        cJSON_AddNullToObject(p, "beta");
+    cJSON *u = cJSON_AddArrayToObject(p, "unloading");
+    if (sc->protocol.unloading & MFT_UNLOADING_ELASTIC)
+        cJSON_AddItemToArray(u, cJSON_CreateString("elastic"));
+    if (sc->protocol.unloading & MFT_UNLOADING_VISCOELASTIC)
+        cJSON_AddItemToArray(u, cJSON_CreateString("viscoelastic"));
+    cJSON *o = cJSON_AddObjectToObject(s, "output");
+    if (sc->output.has_probe_load)
+        cJSON_AddNumberToObject(o, "probe_load_N", sc->output.probe_load_N);
+    else
+        cJSON_AddNullToObject(o, "probe_load_N");
+    cJSON_AddNumberToObject(o, "curve_points", (double)sc->output.curve_points);
+    return s;
+}
+
+/* ---- the study ------------------------------------------------------------------------- */
+
+static mft_surface *build_surface(const mft_scenario *sc, unsigned realization,
+                                  mft_error *err) {
+    (void)realization;
+    switch (sc->surface.kind) {
+    case MFT_SURFACE_SMOOTH:
+        return mft_surface_create_smooth(sc->indenter_radius_m, err);
+    default:
+        mft__error_set(err, MFT_ERR_INVALID,
+                       "%s: [surface] kind = %s is not supported by mft %s (only smooth)",
+                       sc->source, mft_surface_kind_name(sc->surface.kind), mft_version());
+        return NULL;
+    }
+}
+
+/* Mean and sample standard deviation (n − 1; 0 for a single value). */
+static void mean_std(const double *x, size_t n, double *mean, double *std) {
+    double m = 0.0;
+    for (size_t k = 0; k < n; ++k) m += x[k];
+    m /= (double)n;
+    double v = 0.0;
+    for (size_t k = 0; k < n; ++k) v += (x[k] - m) * (x[k] - m);
+    *mean = m;
+    *std = n > 1 ? sqrt(v / (double)(n - 1)) : 0.0;
+}
+
+static cJSON *mean_std_json(const double *x, size_t n, int *bad) {
+    double m, s;
+    mean_std(x, n, &m, &s);
+    cJSON *o = cJSON_CreateObject();
+    add_number(o, "mean", m, bad);
+    add_number(o, "std", s, bad);
+    return o;
+}
+
+static const char *mode_name(unsigned mode) {
+    return mode == MFT_UNLOADING_ELASTIC ? "elastic" : "viscoelastic";
+}
+
+mft_status mft_run_scenario(const mft_scenario *sc, const char *out_dir,
+                            const mft_run_options *options, mft_error *err) {
+    MFT__RETURN_IF(sc == NULL || out_dir == NULL, err, MFT_ERR_INVALID, "run: NULL argument");
+    const mft_run_options opts = options ? *options : (mft_run_options){0};
+    unloading_spec specs[MFT_SCENARIO_LIST_MAX + 1];
+    const size_t n_specs = unloading_specs(sc, specs);
+    const size_t n_loads = sc->protocol.max_load_count;
+    const unsigned n_real = sc->surface.realizations;
+    const size_t total = mft_run_cycle_count(sc);
+    MFT__RETURN_IF(total == 0, err, MFT_ERR_INVALID, "%s: the scenario asks for no cycle",
+                   sc->source);
+    for (size_t u = 0; u < n_specs; ++u)
+        MFT__RETURN_IF(specs[u].mode == MFT_UNLOADING_VISCOELASTIC &&
+                           !mft__is_positive(specs[u].beta),
+                       err, MFT_ERR_RANGE, "%s: beta = %g is not a valid rate", sc->source,
+                       specs[u].beta);
+
+    /* everything that can be checked before a file is written */
+    if (sc->output.has_probe_load)
+        for (size_t i = 0; i < n_loads; ++i)
+            MFT__RETURN_IF(sc->output.probe_load_N > sc->protocol.max_load_N[i], err,
+                           MFT_ERR_RANGE,
+                           "%s: [output] probe_load = %g N exceeds [protocol] max_load = %g N "
+                           "(the probe is read on the loading branch)",
+                           sc->source, sc->output.probe_load_N, sc->protocol.max_load_N[i]);
+
+    char curves_dir[4200], path[4400];
+    snprintf(curves_dir, sizeof curves_dir, "%s/curves", out_dir);
+    MFT__TRY(mft__make_dirs(out_dir, err));
+    MFT__TRY(mft__make_dirs(curves_dir, err));
+
+    mft_jkr_scales lens;
+    MFT__RETURN_IF(mft_jkr_scales_compute(sc->indenter_radius_m, sc->material.reduced_modulus_Pa,
+                                          sc->material.work_of_adhesion_J_m2,
+                                          &lens) != MFT_OK,
+                   err, MFT_ERR_RANGE, "%s: invalid material or radius", sc->source);
+
+    mft_status status = MFT_OK;
+    int bad = 0;
+    size_t done = 0;
+    /* per (unloading, load) the values over realizations */
+    double *pull_off = malloc(n_specs * n_loads * n_real * sizeof(double));
+    double *hysteresis = malloc(n_specs * n_loads * n_real * sizeof(double));
+    cJSON *root = cJSON_CreateObject();
+    cJSON *runs = cJSON_CreateArray();
+    mft_surface *surface = NULL;
+    mft_contact *contact = NULL;
+    if (!pull_off || !hysteresis || !root || !runs) {
+        status = mft__error_set(err, MFT_ERR_NOMEM, "run: out of memory");
+        goto done;
+    }
+    cJSON_AddStringToObject(root, "mft_version", mft_version());
+    cJSON_AddItemToObject(root, "scenario", scenario_json(sc));
+    cJSON *ref = cJSON_AddObjectToObject(root, "reference");
+    add_number(ref, "pull_off_jkr_N", lens.F0_N, &bad);
+    add_number(ref, "eah_smooth_J", mft_jkr_eah_J(&lens), &bad);
+    cJSON_AddItemToObject(root, "runs", runs);
+
+    for (unsigned k = 0; k < n_real; ++k) {
+        surface = build_surface(sc, k, err);
+        if (surface == NULL) {
+            status = err ? err->status : MFT_ERR_INVALID;
+            goto done;
+        }
+        contact = mft_contact_create(surface, &sc->material, sc->indenter_radius_m,
+                                     sc->output.curve_points, err);
+        if (contact == NULL) {
+            status = err ? err->status : MFT_ERR_INVALID;
+            goto done;
+        }
+        for (size_t i = 0; i < n_loads; ++i) {
+            mft_loading_result L;
+            mft_probe_result probe;
+            if ((status = mft_contact_load(contact, sc->protocol.max_load_N[i], &L, err)) != MFT_OK)
+                goto done;
+            if (sc->output.has_probe_load &&
+                (status = mft_contact_probe(contact, sc->output.probe_load_N, &probe, err)) !=
+                    MFT_OK)
+                goto done;
+            for (size_t u = 0; u < n_specs; ++u) {
+                mft_unloading_result U;
+                if ((status = mft_contact_unload(contact, specs[u].mode, specs[u].beta,
+                                                 opts.muller_tolerance, &U, err)) != MFT_OK)
+                    goto done;
+                char name[128];
+                if (specs[u].mode == MFT_UNLOADING_ELASTIC)
+                    snprintf(name, sizeof name, "r%u_F%zu_elastic.csv", k, i);
+                else
+                    snprintf(name, sizeof name, "r%u_F%zu_visco%zu.csv", k, i,
+                             u - (size_t)((sc->protocol.unloading & MFT_UNLOADING_ELASTIC) != 0));
+                snprintf(path, sizeof path, "%s/%s", curves_dir, name);
+                if ((status = write_curves(path, mft_contact_loading_curve(contact),
+                                           mft_contact_unloading_curve(contact), err)) != MFT_OK)
+                    goto done;
+
+                cJSON *run = cJSON_CreateObject();
+                cJSON_AddItemToArray(runs, run);
+                cJSON_AddNumberToObject(run, "realization", k);
+                cJSON_AddNumberToObject(run, "seed", (double)(sc->surface.seed + k));
+                add_number(run, "max_load_N", L.max_load_N, &bad);
+                cJSON_AddStringToObject(run, "unloading", mode_name(specs[u].mode));
+                if (isfinite(specs[u].velocity_m_s))
+                    add_number(run, "velocity_m_s", specs[u].velocity_m_s, &bad);
+                else
+                    cJSON_AddNullToObject(run, "velocity_m_s");
+                if (specs[u].mode == MFT_UNLOADING_VISCOELASTIC)
+                    add_number(run, "beta", specs[u].beta, &bad);
+                else
+                    cJSON_AddNullToObject(run, "beta");
+                add_number(run, "delta_max_m", L.delta_max_m, &bad);
+                cJSON_AddNumberToObject(run, "contacts_at_max", (double)L.contacts_at_max);
+                add_number(run, "area_at_max_m2", L.area_at_max_m2, &bad);
+                add_number(run, "contact_line_at_max_m", L.contact_line_at_max_m, &bad);
+                add_number(run, "pull_off_N", U.pull_off_N, &bad);
+                add_number(run, "delta_at_pull_off_m", U.delta_at_pull_off_m, &bad);
+                add_number(run, "delta_at_release_m", U.delta_at_release_m, &bad);
+                add_number(run, "hysteresis_J", U.hysteresis_J, &bad);
+                if (sc->output.has_probe_load) {
+                    cJSON *p = cJSON_AddObjectToObject(run, "probe");
+                    add_number(p, "load_N", probe.load_N, &bad);
+                    add_number(p, "delta_m", probe.delta_m, &bad);
+                    add_number(p, "area_m2", probe.area_m2, &bad);
+                    add_number(p, "contact_line_m", probe.contact_line_m, &bad);
+                    cJSON_AddNumberToObject(p, "contacts", (double)probe.contacts);
+                    add_number(p, "smooth_area_m2", probe.smooth_area_m2, &bad);
+                    add_number(p, "smooth_contact_line_m", probe.smooth_contact_line_m, &bad);
+                } else {
+                    cJSON_AddNullToObject(run, "probe");
+                }
+                char rel[160];
+                snprintf(rel, sizeof rel, "curves/%s", name);
+                cJSON_AddStringToObject(run, "curve_csv", rel);
+                if (bad) {
+                    status = mft__error_set(err, MFT_ERR_NUMERIC,
+                                            "%s: non-finite result in run %s", sc->source, name);
+                    goto done;
+                }
+                const size_t slot = (u * n_loads + i) * n_real + k;
+                pull_off[slot] = U.pull_off_N;
+                hysteresis[slot] = U.hysteresis_J;
+                ++done;
+                if (opts.progress && opts.progress(done, total, opts.progress_user)) {
+                    status = mft__error_set(err, MFT_ERR_INTERRUPTED,
+                                            "run: interrupted after %zu of %zu cycles", done,
+                                            total);
+                    goto done;
+                }
+            }
+        }
+        mft_contact_free(contact);
+        contact = NULL;
+        mft_surface_free(surface);
+        surface = NULL;
+    }
+
+    cJSON *stats = cJSON_AddArrayToObject(root, "statistics");
+    for (size_t u = 0; u < n_specs; ++u)
+        for (size_t i = 0; i < n_loads; ++i) {
+            cJSON *s = cJSON_CreateObject();
+            cJSON_AddItemToArray(stats, s);
+            cJSON_AddStringToObject(s, "unloading", mode_name(specs[u].mode));
+            if (isfinite(specs[u].velocity_m_s))
+                cJSON_AddNumberToObject(s, "velocity_m_s", specs[u].velocity_m_s);
+            else
+                cJSON_AddNullToObject(s, "velocity_m_s");
+            if (specs[u].mode == MFT_UNLOADING_VISCOELASTIC)
+                cJSON_AddNumberToObject(s, "beta", specs[u].beta);
+            else
+                cJSON_AddNullToObject(s, "beta");
+            cJSON_AddNumberToObject(s, "max_load_N", sc->protocol.max_load_N[i]);
+            cJSON_AddNumberToObject(s, "realizations", n_real);
+            const size_t slot = (u * n_loads + i) * n_real;
+            cJSON_AddItemToObject(s, "pull_off_N", mean_std_json(pull_off + slot, n_real, &bad));
+            cJSON_AddItemToObject(s, "hysteresis_J",
+                                  mean_std_json(hysteresis + slot, n_real, &bad));
+        }
+    if (bad) {
+        status = mft__error_set(err, MFT_ERR_NUMERIC, "%s: non-finite statistics", sc->source);
+        goto done;
+    }
+    {
+        char *text = cJSON_Print(root);
+        if (text == NULL) {
+            status = mft__error_set(err, MFT_ERR_NOMEM, "run: out of memory printing JSON");
+            goto done;
+        }
+        snprintf(path, sizeof path, "%s/summary.json", out_dir);
+        mft__text t = {0};
+        mft__text_appendf(&t, "%s\n", text);
+        cJSON_free(text);
+        status = t.failed ? mft__error_set(err, MFT_ERR_NOMEM, "run: out of memory")
+                          : mft__write_file_atomic(path, t.data, t.length, err);
+        mft__text_free(&t);
+    }
+
+done:
+    mft_contact_free(contact);
+    mft_surface_free(surface);
+    cJSON_Delete(root);
+    free(pull_off);
+    free(hysteresis);
+    return status;
+}

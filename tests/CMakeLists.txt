@@ -1,0 +1,22 @@
+pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+
+# The independent reference integration of Muller's ODE (GSL rk8pd, arc-length form), written
+# apart from src/muller.c so that the library is checked against a second implementation.
+add_library(mft_oracle STATIC oracle.c)
+target_compile_options(mft_oracle PRIVATE ${MFT_WARNINGS})
+target_link_libraries(mft_oracle PUBLIC PkgConfig::GSL m)
+
+# One ctest per module: tests/test_<module>.c.
+function(mft_add_test name)
+  add_executable(${name} ${name}.c)
+  target_compile_options(${name} PRIVATE ${MFT_WARNINGS})
+  target_compile_definitions(${name} PRIVATE _POSIX_C_SOURCE=200809L
+    MFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MFT_CLI="$<TARGET_FILE:mft_cli>")
+  target_link_libraries(${name} PRIVATE mft_static mft_oracle PkgConfig::CMOCKA)
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
+endfunction()
+
+foreach(name IN ITEMS test_jkr test_muller test_scenario test_contact test_cli)
+  mft_add_test(${name})
+endforeach()

@@ -1,0 +1,224 @@
+/* tests/test_cli.c: the mft command end to end — outputs, contract, errors. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cjson/cJSON.h>
+#include <cmocka.h>
+
+#define PI 3.14159265358979323846
+
+static char tmp_dir[256];
+
+static int setup(void **state) {
+    (void)state;
+    snprintf(tmp_dir, sizeof tmp_dir, "/tmp/mft_test_cli_XXXXXX");
+    return mkdtemp(tmp_dir) ? 0 : -1;
+}
+
+static int teardown(void **state) {
+    (void)state;
+    char cmd[512];
+    snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmp_dir);
+    return system(cmd) == 0 ? 0 : -1;
+}
+
+/* Runs `mft ARGS` with stdout and stderr captured into files; returns the exit status. */
+static int run_mft(const char *args, char *out, size_t out_size) {
+    char cmd[4096];
+    snprintf(cmd, sizeof cmd, "cd '%s' && '%s' %s >'%s/stdout' 2>'%s/stderr' </dev/null",
+             MFT_SOURCE_DIR, MFT_CLI, args, tmp_dir, tmp_dir);
+    const int st = system(cmd);
+    if (out) {
+        char path[512];
+        snprintf(path, sizeof path, "%s/stdout", tmp_dir);
+        FILE *f = fopen(path, "r");
+        size_t n = f ? fread(out, 1, out_size - 1, f) : 0;
+        out[n] = '\0';
+        if (f) fclose(f);
+        snprintf(path, sizeof path, "%s/stderr", tmp_dir);
+        f = fopen(path, "r");
+        const size_t m = f ? fread(out + n, 1, out_size - 1 - n, f) : 0;
+        out[n + m] = '\0';
+        if (f) fclose(f);
+    }
+    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+static char *read_file(const char *path) {
+    FILE *f = fopen(path, "r");
+    if (!f) return NULL;
+    fseek(f, 0, SEEK_END);
+    const long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *buf = malloc((size_t)n + 1);
+    const size_t got = fread(buf, 1, (size_t)n, f);
+    buf[got] = '\0';
+    fclose(f);
+    return buf;
+}
+
+static int exists(const char *path) {
+    struct stat st;
+    return stat(path, &st) == 0;
+}
+
+static double num(const cJSON *o, const char *key) {
+    const cJSON *v = cJSON_GetObjectItemCaseSensitive(o, key);
+    if (!cJSON_IsNumber(v)) fail_msg("'%s' is not a number", key);
+    return v->valuedouble;
+}
+
+static void test_help_and_version(void **state) {
+    (void)state;
+    char out[8192];
+    assert_int_equal(run_mft("--version", out, sizeof out), 0);
+    assert_non_null(strstr(out, "mft 0."));
+    assert_int_equal(run_mft("--help", out, sizeof out), 0);
+    assert_non_null(strstr(out, "run SCENARIO"));
+    assert_int_equal(run_mft("run --help", out, sizeof out), 0);
+    assert_non_null(strstr(out, "summary.json"));
+    assert_int_equal(run_mft("frobnicate", out, sizeof out), 2);
+    assert_non_null(strstr(out, "unknown command"));
+    assert_int_equal(run_mft("run examples/paper/smooth.ini --bogus", out, sizeof out), 2);
+    assert_non_null(strstr(out, "--bogus"));
+    assert_int_equal(run_mft("run", out, sizeof out), 2);
+}
+
+/* The smooth paper scenario: the output contract and its numbers. */
+static void test_run_smooth_scenario(void **state) {
+    (void)state;
+    char args[1024], out[8192], path[1024];
+    snprintf(args, sizeof args, "run examples/paper/smooth.ini -o '%s/res'", tmp_dir);
+    assert_int_equal(run_mft(args, out, sizeof out), 0);
+    snprintf(path, sizeof path, "%s/res/summary.json", tmp_dir);
+    char *text = read_file(path);
+    assert_non_null(text);
+    cJSON *root = cJSON_Parse(text);
+    free(text);
+    assert_non_null(root);
+    assert_true(cJSON_IsString(cJSON_GetObjectItem(root, "mft_version")));
+    const cJSON *sc = cJSON_GetObjectItem(root, "scenario");
+    const double R = num(cJSON_GetObjectItem(sc, "indenter"), "radius_m");
+    const double E = num(cJSON_GetObjectItem(sc, "material"), "reduced_modulus_Pa");
+    const double dg = num(cJSON_GetObjectItem(sc, "material"), "work_of_adhesion_J_m2");
+    assert_true(fabs(R - 0.07) < 1e-15 && fabs(E - 0.83e6) < 1e-6 && fabs(dg - 0.037) < 1e-15);
+    const cJSON *ref = cJSON_GetObjectItem(root, "reference");
+    const double F0 = num(ref, "pull_off_jkr_N"), eah = num(ref, "eah_smooth_J");
+    assert_true(fabs(F0 - 1.5 * PI * R * dg) < 1e-15);
+    /* EAH = 0.7722405329 F0 δ0 with δ0 = a0²/(3R), a0³ = 9πΔγR²/(2E*) */
+    const double a0 = cbrt(9.0 * PI * dg * R * R / (2.0 * E));
+    assert_true(fabs(eah - 0.7722405329 * F0 * a0 * a0 / (3 * R)) < 1e-9 * eah);
+
+    const cJSON *runs = cJSON_GetObjectItem(root, "runs");
+    assert_int_equal(cJSON_GetArraySize(runs), 4); /* elastic + 3 velocities */
+    double prev = 0.0;
+    const cJSON *run;
+    int elastic = 0;
+    cJSON_ArrayForEach(run, runs) {
+        const char *mode = cJSON_GetObjectItem(run, "unloading")->valuestring;
+        assert_true(fabs(num(run, "max_load_N") - 0.025) < 1e-15);
+        assert_int_equal((int)num(run, "contacts_at_max"), 1);
+        const cJSON *probe = cJSON_GetObjectItem(run, "probe");
+        assert_true(fabs(num(probe, "area_m2") - num(probe, "smooth_area_m2")) <
+                    1e-12 * num(probe, "area_m2"));
+        if (strcmp(mode, "elastic") == 0) {
+            ++elastic;
+            assert_true(cJSON_IsNull(cJSON_GetObjectItem(run, "beta")));
+            assert_true(cJSON_IsNull(cJSON_GetObjectItem(run, "velocity_m_s")));
+            assert_true(fabs(num(run, "pull_off_N") - F0) < 1e-12 * F0);
+            assert_true(fabs(num(run, "hysteresis_J") - eah) < 1e-12 * eah);
+        } else {
+            assert_string_equal(mode, "viscoelastic");
+            assert_true(num(run, "beta") > 0.0);
+            assert_true(num(run, "pull_off_N") > prev); /* velocities listed increasing */
+            prev = num(run, "pull_off_N");
+            assert_true(num(run, "hysteresis_J") > eah);
+        }
+        snprintf(path, sizeof path, "%s/res/%s", tmp_dir,
+                 cJSON_GetObjectItem(run, "curve_csv")->valuestring);
+        char *csv = read_file(path);
+        assert_non_null(csv);
+        assert_memory_equal(csv, "phase,delta_m,force_N,area_m2,contact_line_m,contacts\n", 54);
+        assert_non_null(strstr(csv, "\nloading,"));
+        assert_non_null(strstr(csv, "\nunloading,"));
+        free(csv);
+    }
+    assert_int_equal(elastic, 1);
+    assert_int_equal(cJSON_GetArraySize(cJSON_GetObjectItem(root, "statistics")), 4);
+    const cJSON *st = cJSON_GetArrayItem(cJSON_GetObjectItem(root, "statistics"), 0);
+    assert_true(num(cJSON_GetObjectItem(st, "pull_off_N"), "std") == 0.0); /* 1 realization */
+    cJSON_Delete(root);
+    /* no temporary files left behind */
+    snprintf(args, sizeof args, "find '%s/res' -name '*.tmp.*' | wc -l", tmp_dir);
+    FILE *p = popen(args, "r");
+    int count = -1;
+    assert_int_equal(fscanf(p, "%d", &count), 1);
+    pclose(p);
+    assert_int_equal(count, 0);
+}
+
+static void test_set_override(void **state) {
+    (void)state;
+    char args[1024], out[8192], path[1024];
+    snprintf(args, sizeof args,
+             "run examples/paper/smooth.ini -q -o '%s/ov' --set protocol.max_load='12 mN' "
+             "--set protocol.unloading=elastic --set output.probe_load='10 mN'",
+             tmp_dir);
+    assert_int_equal(run_mft(args, out, sizeof out), 0);
+    snprintf(path, sizeof path, "%s/ov/summary.json", tmp_dir);
+    char *text = read_file(path);
+    cJSON *root = cJSON_Parse(text);
+    free(text);
+    const cJSON *runs = cJSON_GetObjectItem(root, "runs");
+    assert_int_equal(cJSON_GetArraySize(runs), 1);
+    assert_true(fabs(num(cJSON_GetArrayItem(runs, 0), "max_load_N") - 0.012) < 1e-15);
+    cJSON_Delete(root);
+    /* a probe above the maximum load is refused, naming both */
+    snprintf(args, sizeof args,
+             "run examples/paper/smooth.ini -q -o '%s/ov2' --set protocol.max_load='12 mN'", tmp_dir);
+    assert_int_equal(run_mft(args, out, sizeof out), 1);
+    assert_non_null(strstr(out, "probe_load = 0.02 N exceeds [protocol] max_load = 0.012 N"));
+    snprintf(path, sizeof path, "%s/ov2", tmp_dir);
+    assert_false(exists(path)); /* refused before anything is written */
+}
+
+/* A bad scenario: non-zero exit, a message naming file, line and key, and no summary. */
+static void test_bad_scenario(void **state) {
+    (void)state;
+    char path[1024], args[2048], out[8192];
+    snprintf(path, sizeof path, "%s/bad.ini", tmp_dir);
+    FILE *f = fopen(path, "w");
+    fputs("[material]\nreduced_modulus = 0.83 MPa\nwork_of_adhesion = 0.037 J/m^2\n"
+          "gent_schultz_c = 31\ngent_schultz_n = 0.25\n[indenter]\nradius = 3 N\n"
+          "[protocol]\nmax_load = 25 mN\nunloading = elastic\n",
+          f);
+    fclose(f);
+    snprintf(args, sizeof args, "run '%s' -o '%s/badres'", path, tmp_dir);
+    assert_int_not_equal(run_mft(args, out, sizeof out), 0);
+    assert_non_null(strstr(out, "bad.ini:7"));
+    assert_non_null(strstr(out, "radius"));
+    snprintf(path, sizeof path, "%s/badres", tmp_dir);
+    assert_false(exists(path));
+    snprintf(args, sizeof args, "run '%s/missing.ini' -o '%s/x'", tmp_dir, tmp_dir);
+    assert_int_equal(run_mft(args, out, sizeof out), 1);
+    assert_non_null(strstr(out, "missing.ini"));
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_help_and_version),
+        cmocka_unit_test(test_run_smooth_scenario),
+        cmocka_unit_test(test_set_override),
+        cmocka_unit_test(test_bad_scenario),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}

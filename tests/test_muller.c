@@ -1,0 +1,252 @@
+/* tests/test_muller.c: Muller detachment paths against the independent rk8pd oracle
+ * (tests/oracle.c), the elastic limit β → 0, and robustness over the validated ranges. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include <cmocka.h>
+#include <gsl/gsl_integration.h>
+
+#include "mft/jkr.h"
+#include "mft/material.h"
+#include "mft/muller.h"
+#include "oracle.h"
+
+static void assert_rel(double got, double want, double tol, const char *what) {
+    const double err = fabs(got - want) / fmax(fabs(want), 1e-300);
+    if (!(err <= tol))
+        fail_msg("%s: got %.17g want %.17g (rel err %.3g > %.3g)", what, got, want, err, tol);
+}
+
+static void start_at_load(double F_bar, double *a, double *d) {
+    *a = mft_jkr_a_bar_from_load_bar(F_bar);
+    *d = mft_jkr_equilibrium_delta_bar(*a);
+}
+
+static int setup(void **state) {
+    *state = mft_muller_path_create();
+    return *state ? 0 : -1;
+}
+static int teardown(void **state) {
+    mft_muller_path_free(*state);
+    return 0;
+}
+
+/* The library at its default tolerance against rk8pd at 1e-13: pull-off, detachment approach
+ * and work to 1e-8 relative (the issue's bar), the pull-off's location to 1e-7. */
+static void test_against_oracle(void **state) {
+    mft_muller_path *p = *state;
+    const double ns[] = {0.1, 0.25, 0.5, 1.0};
+    const double Ks[] = {0.012, 0.12, 1.2, 10.0, 100.0};
+    const double Fs[] = {-0.99, 0.0, 2.05, 100.0};
+    int cases = 0;
+    for (size_t i = 0; i < 4; ++i)
+        for (size_t j = 0; j < 5; ++j)
+            for (size_t k = 0; k < 4; ++k) {
+                double a, d;
+                start_at_load(Fs[k], &a, &d);
+                oracle_muller_result o;
+                assert_int_equal(oracle_muller(ns[i], Ks[j], a, d, 1e-13, &o), 0);
+                assert_int_equal(mft_muller_path_solve(p, ns[i], Ks[j], a, d, 0.0), MFT_OK);
+                const mft_muller_summary *s = mft_muller_path_summary(p);
+                char what[96];
+                snprintf(what, sizeof what, "n=%g K=%g F=%g pull-off", ns[i], Ks[j], Fs[k]);
+                assert_rel(s->pull_off_bar, o.pull_off_bar, 1e-8, what);
+                snprintf(what, sizeof what, "n=%g K=%g F=%g detach", ns[i], Ks[j], Fs[k]);
+                assert_rel(s->delta_bar_detach, o.delta_bar_detach, 1e-8, what);
+                snprintf(what, sizeof what, "n=%g K=%g F=%g work", ns[i], Ks[j], Fs[k]);
+                assert_true(fabs(s->work_bar - o.work_bar) <= 1e-8 * fmax(1.0, fabs(o.work_bar)));
+                snprintf(what, sizeof what, "n=%g K=%g F=%g pull-off approach", ns[i], Ks[j], Fs[k]);
+                assert_true(fabs(s->delta_bar_pull_off - o.delta_bar_pull_off) <=
+                            1e-7 * fmax(1.0, fabs(o.delta_bar_pull_off)));
+                ++cases;
+            }
+    assert_int_equal(cases, 80);
+}
+
+/* Tightening the library's tolerance brings it closer still (1e-11 relative at 1e-13). */
+static void test_tight_tolerance_converges(void **state) {
+    mft_muller_path *p = *state;
+    double a, d;
+    start_at_load(2.05, &a, &d);
+    oracle_muller_result o;
+    assert_int_equal(oracle_muller(0.25, 1.2, a, d, 1e-14, &o), 0);
+    assert_int_equal(mft_muller_path_solve(p, 0.25, 1.2, a, d, 1e-13), MFT_OK);
+    const mft_muller_summary *s = mft_muller_path_summary(p);
+    assert_rel(s->pull_off_bar, o.pull_off_bar, 1e-11, "pull-off");
+    assert_rel(s->delta_bar_detach, o.delta_bar_detach, 1e-11, "detach");
+    assert_rel(s->delta_bar_pull_off, o.delta_bar_pull_off, 1e-9, "pull-off approach");
+}
+
+/* A start off the equilibrium branch (G < Δγ0) first sticks, then detaches; and one with
+ * G > Δγ0 recedes at once. Both against the oracle. */
+static void test_off_equilibrium_starts(void **state) {
+    mft_muller_path *p = *state;
+    const double starts[][2] = {{1.0, 1.5}, {1.0, 0.5}, {0.8, -0.5}};
+    for (size_t k = 0; k < 3; ++k) {
+        oracle_muller_result o;
+        assert_int_equal(oracle_muller(0.25, 1.0, starts[k][0], starts[k][1], 1e-13, &o), 0);
+        assert_int_equal(mft_muller_path_solve(p, 0.25, 1.0, starts[k][0], starts[k][1], 0.0),
+                         MFT_OK);
+        const mft_muller_summary *s = mft_muller_path_summary(p);
+        assert_rel(s->pull_off_bar, o.pull_off_bar, 1e-8, "pull-off");
+        assert_rel(s->delta_bar_detach, o.delta_bar_detach, 1e-8, "detach");
+        assert_true(fabs(s->work_bar - o.work_bar) <= 1e-8 * fmax(1.0, fabs(o.work_bar)));
+    }
+}
+
+/* β → 0 (K → ∞): the pull-off decreases monotonically towards F0 and the detachment approach
+ * towards δ̄_c, for every n; the work towards the elastic P(ā_s) − P(ā_c). */
+static void test_elastic_limit(void **state) {
+    mft_muller_path *p = *state;
+    const double ns[] = {0.1, 0.25, 0.5, 1.0};
+    double a, d;
+    start_at_load(2.05, &a, &d);
+    for (size_t i = 0; i < 4; ++i) {
+        double prev_po = INFINITY, prev_det = -INFINITY, prev_dW = INFINITY;
+        const double W_el = mft_jkr_work_potential_bar(a) -
+                            mft_jkr_work_potential_bar(MFT_JKR_A_FIXED_GRIP);
+        for (double K = 1e-2; K <= 1.001e8; K *= 10.0) {
+            assert_int_equal(mft_muller_path_solve(p, ns[i], K, a, d, 0.0), MFT_OK);
+            const mft_muller_summary *s = mft_muller_path_summary(p);
+            /* viscous dissipation vanishes: the work rises to the elastic one */
+            assert_true(W_el - s->work_bar > 0.0 && W_el - s->work_bar < prev_dW);
+            prev_dW = W_el - s->work_bar;
+            assert_true(s->pull_off_bar < prev_po);
+            assert_true(s->delta_bar_detach > prev_det);
+            assert_true(s->pull_off_bar > 1.0 - 1e-9);
+            assert_true(s->delta_bar_detach < MFT_JKR_D_FIXED_GRIP + 1e-9);
+            prev_po = s->pull_off_bar;
+            prev_det = s->delta_bar_detach;
+        }
+        if (ns[i] == 1.0) { /* pull-off − 1 ≈ 0.0089/K for n = 1 */
+            assert_true(prev_po - 1.0 < 2e-8); /* 1e-8 noise in the stiff limit */
+            assert_true(prev_det - MFT_JKR_D_FIXED_GRIP < 1e-6);
+            assert_true(prev_dW < 1e-5); /* slow: the fold at ā_c dissipates ~K^(-2/3) */
+        } else {
+            assert_true(prev_po - 1.0 < 0.35); /* n = 0.1 converges slowly: K^(−n) */
+        }
+    }
+}
+
+/* No NaN, no stall over the validated box: n in [0.1, 1], K in [1e-8, 1e8], F̄ in [−0.99, 1e4].
+ * Every path satisfies G >= Δγ0 (g >= 0) at its nodes and between them. */
+static void test_robust_over_validated_ranges(void **state) {
+    mft_muller_path *p = *state;
+    const double ns[] = {0.1, 0.25, 0.5, 0.8, 1.0};
+    const double Fs[] = {-0.99, 0.0, 2.05, 1e2, 1e4};
+    for (size_t i = 0; i < 5; ++i)
+        for (double K = 1e-8; K <= 1.001e8; K *= 100.0)
+            for (size_t k = 0; k < 5; ++k) {
+                double a, d;
+                start_at_load(Fs[k], &a, &d);
+                const mft_status st = mft_muller_path_solve(p, ns[i], K, a, d, 0.0);
+                if (st != MFT_OK)
+                    fail_msg("n=%g K=%g F=%g: %s", ns[i], K, Fs[k], mft_muller_path_error(p));
+                const mft_muller_summary *s = mft_muller_path_summary(p);
+                assert_true(isfinite(s->pull_off_bar) && s->pull_off_bar >= 1.0 - 1e-9);
+                assert_true(isfinite(s->delta_bar_detach) && s->delta_bar_detach < d);
+                assert_true(isfinite(s->work_bar));
+                const double *A, *D;
+                const size_t m = mft_muller_path_nodes(p, &A, &D);
+                assert_true(m >= 3);
+                assert_true(A[m - 1] == 0.0);
+                for (size_t j = 0; j + 1 < m; ++j) {
+                    assert_true(D[j + 1] <= D[j] && A[j + 1] <= A[j] * (1.0 + 1e-9));
+                    const double dm = 0.5 * (D[j] + D[j + 1]);
+                    const double am = mft_muller_path_a_bar(p, dm);
+                    for (int e = 0; e < 2; ++e) {
+                        const double aa = e ? am : A[j], dd = e ? dm : D[j];
+                        if (!(aa > 0.0)) continue;
+                        const double G = mft_jkr_release_rate_bar(aa, dd);
+                        if (!(G >= 1.0 - 1e-6))
+                            fail_msg("n=%g K=%g F=%g node %zu: G/dg0 = %.12g", ns[i], K, Fs[k],
+                                     j, G);
+                    }
+                }
+            }
+}
+
+/* The dense output is consistent with the integrated work: ∫F̄(ā(δ̄), δ̄) dδ̄ by adaptive
+ * quadrature over the interpolant equals work_bar. */
+typedef struct {
+    const mft_muller_path *p;
+} dense_ctx;
+static double dense_load(double d, void *vp) {
+    const dense_ctx *c = vp;
+    return mft_jkr_load_bar(mft_muller_path_a_bar(c->p, d), d);
+}
+static void test_dense_output_matches_work(void **state) {
+    mft_muller_path *p = *state;
+    const double Ks[] = {0.12, 1.2, 10.0};
+    for (size_t j = 0; j < 3; ++j) {
+        double a, d;
+        start_at_load(2.05, &a, &d);
+        assert_int_equal(mft_muller_path_solve(p, 0.25, Ks[j], a, d, 0.0), MFT_OK);
+        const mft_muller_summary *s = mft_muller_path_summary(p);
+        gsl_integration_workspace *w = gsl_integration_workspace_alloc(2000);
+        dense_ctx ctx = {p};
+        gsl_function f = {dense_load, &ctx};
+        double result, abserr;
+        gsl_integration_qags(&f, s->delta_bar_detach, s->delta_bar_start, 0.0, 1e-12, 2000, w,
+                             &result, &abserr);
+        gsl_integration_workspace_free(w);
+        assert_rel(result, s->work_bar, 1e-9, "dense work");
+        /* and the dense path reaches the pull-off value at its location */
+        assert_rel(-dense_load(s->delta_bar_pull_off, &ctx), s->pull_off_bar, 1e-8, "dense po");
+    }
+}
+
+static void test_bad_arguments(void **state) {
+    mft_muller_path *p = *state;
+    assert_int_equal(mft_muller_path_solve(p, 0.0, 1.0, 1.0, 1.0, 0.0), MFT_ERR_RANGE);
+    assert_non_null(strstr(mft_muller_path_error(p), "n = 0"));
+    assert_int_equal(mft_muller_path_solve(p, 1.5, 1.0, 1.0, 1.0, 0.0), MFT_ERR_RANGE);
+    assert_int_equal(mft_muller_path_solve(p, 0.25, 0.0, 1.0, 1.0, 0.0), MFT_ERR_RANGE);
+    assert_int_equal(mft_muller_path_solve(p, 0.25, NAN, 1.0, 1.0, 0.0), MFT_ERR_RANGE);
+    assert_int_equal(mft_muller_path_solve(p, 0.25, 1.0, -1.0, 1.0, 0.0), MFT_ERR_RANGE);
+    assert_int_equal(mft_muller_path_solve(p, 0.25, 1.0, 1.0, INFINITY, 0.0), MFT_ERR_RANGE);
+    assert_int_equal(mft_muller_path_solve(p, 0.25, 1.0, 1.0, 1.0, 1e-20), MFT_ERR_RANGE);
+    assert_int_equal(mft_muller_path_nodes(p, NULL, NULL), 0);
+}
+
+/* β = (6/π)^(1/3)(4c/9)^(1/n) V_act (MODEL.md section 3): the paper's three rates give
+ * 0.00715, 0.0715, 0.715 (not the "mm/s" values printed in the paper). */
+static void test_beta_from_velocity(void **state) {
+    (void)state;
+    const mft_material m = {0.83e6, 0.037, 31.0, 0.25};
+    const double V[] = {0.2e-6, 2e-6, 20e-6}, want[] = {0.00715, 0.0715, 0.715};
+    for (int k = 0; k < 3; ++k) {
+        const double beta = mft_beta_from_velocity(&m, V[k], 0.8);
+        const double direct = pow(6.0 / 3.14159265358979323846, 1.0 / 3.0) *
+                              pow(4.0 * 31.0 / 9.0, 4.0) * 0.8 * V[k];
+        assert_rel(beta, direct, 1e-14, "beta formula");
+        assert_rel(beta, want[k], 1e-3, "paper's beta");
+    }
+    assert_true(isnan(mft_beta_from_velocity(&m, -1.0, 0.8)));
+    assert_true(isnan(mft_beta_from_velocity(&m, 1e-6, 0.0)));
+    const mft_material bad_n = {0.83e6, 0.037, 31.0, 1.5};
+    assert_true(isnan(mft_beta_from_velocity(&bad_n, 1e-6, 1.0)));
+    /* K for an asperity of 105 um at the slowest rate */
+    const double K = mft_muller_K(&m, 105e-6, mft_beta_from_velocity(&m, 0.2e-6, 0.8));
+    assert_rel(K, cbrt(0.037 / (105e-6 * 0.83e6)) / mft_beta_from_velocity(&m, 0.2e-6, 0.8),
+               1e-15, "K");
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test_setup_teardown(test_against_oracle, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_tight_tolerance_converges, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_off_equilibrium_starts, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_elastic_limit, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_robust_over_validated_ranges, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_dense_output_matches_work, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_bad_arguments, setup, teardown),
+        cmocka_unit_test(test_beta_from_velocity),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
