@@ -76,6 +76,9 @@ install(TARGETS mft_static mft_shared mft_cli
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/mft DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# the .pc file locates the prefix from its own place, so `cmake --install --prefix` works too
+file(RELATIVE_PATH MFT_PC_TO_PREFIX "${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig"
+     "${CMAKE_INSTALL_PREFIX}")
 configure_file(mft.pc.in ${PROJECT_BINARY_DIR}/mft.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/mft.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 

@@ -20,3 +20,10 @@ endfunction()
 foreach(name IN ITEMS test_jkr test_muller test_scenario test_contact test_cli)
   mft_add_test(${name})
 endforeach()
+
+# The install tree and its pkg-config file, used the way a downstream project would.
+add_test(NAME install_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_check.sh
+         ${PROJECT_BINARY_DIR})
+if(MFT_SANITIZE)
+  set_tests_properties(install_check PROPERTIES ENVIRONMENT "CFLAGS=-fsanitize=address,undefined")
+endif()
