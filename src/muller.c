@@ -43,6 +43,8 @@
 #define DENSE_FACTOR 1e3
 #endif
 #define BRENT_MAX_ITER 200
+/* Above this relaxation rate (|∂q/∂ā| in units of 1/δ̄) the implicit stepper is used. */
+#define STIFF_RATE 200.0
 
 enum phase { PHASE_D = 0, PHASE_A = 1 };
 
@@ -64,7 +66,9 @@ struct mft_muller_path {
     rate_params params;
     double tol; /* tolerance of the current solve */
     gsl_odeiv2_system sys[2];
-    gsl_odeiv2_step *step;
+    gsl_odeiv2_step *step; /* the one in use: */
+    gsl_odeiv2_step *explicit_step, *implicit_step;
+    int stiff;
     gsl_odeiv2_control *control;
     gsl_odeiv2_evolve *evolve;
     gsl_min_fminimizer *brent;
@@ -186,13 +190,15 @@ static double load_trend(const rate_params *p, enum phase ph, double a, double d
 mft_muller_path *mft_muller_path_create(void) {
     mft_muller_path *path = calloc(1, sizeof *path);
     if (path == NULL) return NULL;
-    path->step = gsl_odeiv2_step_alloc(gsl_odeiv2_step_bsimp, 2);
+    path->explicit_step = gsl_odeiv2_step_alloc(gsl_odeiv2_step_rk8pd, 2);
+    path->implicit_step = gsl_odeiv2_step_alloc(gsl_odeiv2_step_bsimp, 2);
+    path->step = path->explicit_step;
     path->control = gsl_odeiv2_control_standard_new(MFT_MULLER_DEFAULT_TOLERANCE,
                                                     MFT_MULLER_DEFAULT_TOLERANCE, 1.0, 0.0);
     path->evolve = gsl_odeiv2_evolve_alloc(2);
     path->brent = gsl_min_fminimizer_alloc(gsl_min_fminimizer_brent);
     path->root = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
-    if (path->step == NULL || path->control == NULL || path->evolve == NULL ||
+    if (path->explicit_step == NULL || path->implicit_step == NULL || path->control == NULL || path->evolve == NULL ||
         path->brent == NULL || path->root == NULL) {
         mft_muller_path_free(path);
         return NULL;
@@ -210,7 +216,8 @@ void mft_muller_path_free(mft_muller_path *path) {
     free(path->d2a);
     free(path->dd);
     free(path->d2d);
-    if (path->step) gsl_odeiv2_step_free(path->step);
+    if (path->explicit_step) gsl_odeiv2_step_free(path->explicit_step);
+    if (path->implicit_step) gsl_odeiv2_step_free(path->implicit_step);
     if (path->control) gsl_odeiv2_control_free(path->control);
     if (path->evolve) gsl_odeiv2_evolve_free(path->evolve);
     if (path->brent) gsl_min_fminimizer_free(path->brent);
@@ -372,12 +379,13 @@ static void reset_stepper(mft_muller_path *path) {
     gsl_odeiv2_evolve_reset(path->evolve);
 }
 
-/* Integrates phase ph from (t0, y0) exactly to t1 > t0 into y. */
+/* Integrates phase ph from (t0, y0) exactly to t1 >= t0 into y. */
 static int integrate_to(mft_muller_path *path, enum phase ph, double t0, const double y0[2],
                         double t1, double y[2]) {
     double t = t0, h = t1 - t0;
     y[0] = y0[0];
     y[1] = y0[1];
+    if (!(t1 > t0)) return t1 == t0;
     reset_stepper(path);
     for (int it = 0; t < t1 && it < MAX_STEPS; ++it) {
         if (gsl_odeiv2_evolve_apply(path->evolve, path->control, path->step, &path->sys[ph], &t,
@@ -386,12 +394,6 @@ static int integrate_to(mft_muller_path *path, enum phase ph, double t0, const d
     }
     return t >= t1;
 }
-
-/* One integration interval: its phase, start state and end point. */
-typedef struct {
-    enum phase ph;
-    double t0, y0[2], t1;
-} interval;
 
 static void phase_point(enum phase ph, double t, const double y[2], double *a, double *d) {
     if (ph == PHASE_D) {
@@ -403,166 +405,21 @@ static void phase_point(enum phase ph, double t, const double y[2], double *a, d
     }
 }
 
-/* The path over two consecutive intervals, parametrised by u in [−1, 1] (u = 0 their common
- * node), each interval in its own phase: so a bracket may straddle the switch. */
-typedef struct {
-    mft_muller_path *path;
-    const interval *iv[2];
-    double a, d; /* point of the last evaluation */
-    int ok;
-} load_probe;
-
-static double load_at(double u, void *vp) {
-    load_probe *pr = vp;
-    const interval *iv = u <= 0.0 ? pr->iv[0] : pr->iv[1];
-    const double frac = u <= 0.0 ? 1.0 + u : u;
-    double y[2] = {iv->y0[0], iv->y0[1]};
-    const double t = iv->t0 + frac * (iv->t1 - iv->t0);
-    if (frac > 0.0 && !integrate_to(pr->path, iv->ph, iv->t0, iv->y0, t, y)) {
-        pr->ok = 0;
-        return NAN;
-    }
-    phase_point(iv->ph, frac > 0.0 ? t : iv->t0, y, &pr->a, &pr->d);
-    return mft_jkr_load_bar(pr->a, pr->d);
-}
-
-/* Candidate pull-off: the load at (a, d) if it is the most tensile so far. */
-static void pull_off_candidate(mft_muller_path *path, double a, double d) {
-    const double F = mft_jkr_load_bar(a, d);
-    if (-F > path->summary.pull_off_bar) {
-        path->summary.pull_off_bar = -F;
-        path->summary.delta_bar_pull_off = d;
-        path->summary.a_bar_pull_off = a;
-    }
-}
-
-static double trend_at(double u, void *vp) {
-    load_probe *pr = vp;
-    load_at(u, pr);
-    return load_trend(&pr->path->params, u <= 0.0 ? pr->iv[0]->ph : pr->iv[1]->ph, pr->a, pr->d);
-}
-
-/* Minimises the load over u in [lo, hi] from a guess u0 lower than both ends (Brent), and
- * offers the minimum as the pull-off. */
-static int minimise_load(mft_muller_path *path, load_probe *pr, double lo, double u0, double hi,
-                         double tol) {
-    gsl_function fn = {load_at, pr};
-    const double F_lo = load_at(lo, pr), F_hi = load_at(hi, pr), F0 = load_at(u0, pr);
-    if (!pr->ok) return 0;
-    pull_off_candidate(path, pr->a, pr->d);
-    if (!(F0 < F_lo && F0 < F_hi)) return 1; /* no interior minimum to resolve */
-    if (gsl_min_fminimizer_set_with_values(path->brent, &fn, u0, F0, lo, F_lo, hi, F_hi) !=
-        GSL_SUCCESS)
-        return 0;
-    for (int it = 0; it < BRENT_MAX_ITER; ++it) {
-        if (gsl_min_fminimizer_iterate(path->brent) != GSL_SUCCESS || !pr->ok) return 0;
-        if (gsl_min_test_interval(gsl_min_fminimizer_x_lower(path->brent),
-                                  gsl_min_fminimizer_x_upper(path->brent), fmax(tol, 1e-10),
-                                  0.0) == GSL_SUCCESS)
-            break;
-    }
-    const double u_min = gsl_min_fminimizer_x_minimum(path->brent);
-    /* the minimiser's own bracket is only good to ~sqrt(ε): widen it for the trend's root */
-    const double w = 1e-5 * (hi - lo);
-    const double u_lo = fmax(lo, u_min - w), u_hi = fmin(hi, u_min + w);
-    const double F_min = load_at(u_min, pr);
-    if (!pr->ok) return 0;
-    pull_off_candidate(path, pr->a, pr->d);
-    /* A minimiser places the minimum only to ~sqrt(ε) since the load is flat there; the root of
-     * the trend places it to ε where the trend is well conditioned (not in the stiff limit).
-     * Keep the root's location only if its load is as low as the minimiser's. */
-    if (trend_at(u_lo, pr) < 0.0 && trend_at(u_hi, pr) > 0.0 && pr->ok) {
-        gsl_function tf = {trend_at, pr};
-        if (gsl_root_fsolver_set(path->root, &tf, u_lo, u_hi) != GSL_SUCCESS) return 0;
-        for (int it = 0; it < BRENT_MAX_ITER; ++it) {
-            if (gsl_root_fsolver_iterate(path->root) != GSL_SUCCESS || !pr->ok) return 0;
-            if (gsl_root_test_interval(gsl_root_fsolver_x_lower(path->root),
-                                       gsl_root_fsolver_x_upper(path->root), 1e-15, 0.0) ==
-                GSL_SUCCESS)
-                break;
-        }
-        const double F_root = load_at(gsl_root_fsolver_root(path->root), pr);
-        if (!pr->ok) return 0;
-        if (F_root <= F_min + 1e-13 * fabs(F_min) && -F_root >= path->summary.pull_off_bar -
-                                                                   1e-13 * fabs(F_min)) {
-            path->summary.pull_off_bar = fmax(-F_root, path->summary.pull_off_bar);
-            path->summary.delta_bar_pull_off = pr->d;
-            path->summary.a_bar_pull_off = pr->a;
-        }
-    }
-    return 1;
-}
-
-
-/* The pull-off lies near the node between intervals iv0 and iv1: either that node's load is
- * below both neighbours' (local_min), or the load's trend changes sign inside iv1. */
-static int refine_pull_off(mft_muller_path *path, const interval *iv0, const interval *iv1,
-                           int local_min, double tol) {
-    load_probe pr = {path, {iv0, iv1}, 0.0, 0.0, 1};
-    if (local_min) return minimise_load(path, &pr, -1.0, 0.0, 1.0, tol);
-    /* trend bracket in iv1: its root is a guess close to the minimum */
-    gsl_function fn = {trend_at, &pr};
-    if (gsl_root_fsolver_set(path->root, &fn, 0.0, 1.0) != GSL_SUCCESS) return 0;
-    for (int it = 0; it < BRENT_MAX_ITER; ++it) {
-        if (gsl_root_fsolver_iterate(path->root) != GSL_SUCCESS || !pr.ok) return 0;
-        if (gsl_root_test_interval(gsl_root_fsolver_x_lower(path->root),
-                                   gsl_root_fsolver_x_upper(path->root), 1e-3, 0.0) ==
-            GSL_SUCCESS)
-            break;
-    }
-    const double u0 = gsl_root_fsolver_root(path->root);
-    if (!(u0 > 0.0 && u0 < 1.0)) return 1;
-    return minimise_load(path, &pr, 0.0, u0, 1.0, tol);
-}
-
-/* ---- solve ----------------------------------------------------------------------------- */
-
-/* Bookkeeping after each accepted interval: the node it ends in is a candidate, and a node
- * lower than both neighbours brackets the pull-off between the last two intervals. */
-typedef struct {
-    interval prev, cur;
-    int have_prev;
-} tracker;
-
-static int track_interval(mft_muller_path *path, tracker *tr, double tol) {
-    const size_t k = path->count - 1; /* node the current interval ends in */
-    pull_off_candidate(path, path->a[k], path->d[k]);
-    if (tr->have_prev && k >= 2) {
-        const double F0 = mft_jkr_load_bar(path->a[k - 2], path->d[k - 2]);
-        const double F1 = mft_jkr_load_bar(path->a[k - 1], path->d[k - 1]);
-        const double F2 = mft_jkr_load_bar(path->a[k], path->d[k]);
-        const int local_min = F1 < F0 && F1 < F2;
-        const interval *c = &tr->cur;
-        double a0, d0, a1, d1, y1[2] = {NAN, NAN};
-        phase_point(c->ph, c->t0, c->y0, &a0, &d0);
-        a1 = path->a[k];
-        d1 = path->d[k];
-        (void)y1;
-        const int trend_change = load_trend(&path->params, c->ph, a0, d0) < 0.0 &&
-                                 load_trend(&path->params, c->ph, a1, d1) >= 0.0;
-        if (local_min || trend_change) {
-            if (!refine_pull_off(path, &tr->prev, &tr->cur, local_min, tol)) return 0;
-            reset_stepper(path);
-        }
-    }
-    tr->prev = tr->cur;
-    tr->have_prev = 1;
-    return 1;
-}
-
 /* Integrates one phase from (t, y): phase D until q >= Q_SWITCH, phase A exactly to t = 0.
  * A step is redone shorter when it fails, leaves the domain, overshoots the switch (q >
  * Q_OVERSHOOT) or is accurate at its nodes but not between them (dense output). */
 static mft_status integrate_phase(mft_muller_path *path, enum phase ph, double t, double y[2],
-                                  tracker *tr, size_t *steps, double tol) {
+                                  size_t *steps) {
     const double t_end = ph == PHASE_D ? 1e300 : 0.0; /* phase D: the controller limits steps */
-    const double dense_tol = DENSE_FACTOR * tol;
+    const double dense_tol = DENSE_FACTOR * path->tol;
     double h = ph == PHASE_D ? 1e-3 * (1.0 + fabs(t)) : 1e-2 * fabs(t);
+    double h_dense = INFINITY; /* longest step the dense output allows, from the last one */
     int retries = 0;
     reset_stepper(path);
     while (ph == PHASE_D || t < 0.0) {
         if (++*steps > MAX_STEPS) return MFT_ERR_NOCONV;
         const double t_prev = t, y_prev[2] = {y[0], y[1]};
+        if (h > h_dense) h = h_dense;
         const int st = gsl_odeiv2_evolve_apply(path->evolve, path->control, path->step,
                                                &path->sys[ph], &t, t_end, &h, y);
         double a, d;
@@ -575,16 +432,22 @@ static mft_status integrate_phase(mft_muller_path *path, enum phase ph, double t
             ok = q <= Q_OVERSHOOT;
             switching = q >= Q_SWITCH;
         }
+        double shrink = 0.5;
         if (ok) {
             if (!push_node(path, a, d, ph, switching)) return MFT_ERR_NOMEM;
-            if (interval_interpolation_error(path, ph) > dense_tol) {
+            /* the estimate scales as the fourth power of the step (cubic Hermite's error) */
+            const double e = interval_interpolation_error(path, ph);
+            const double factor = e > 0.0 ? 0.9 * pow(dense_tol / e, 0.25) : 4.0;
+            h_dense = (t - t_prev) * fmin(4.0, factor);
+            if (e > dense_tol) {
                 path->count--;
                 ok = 0;
+                shrink = fmax(0.1, fmin(0.9, factor));
             }
         }
         if (!ok) {
             if (++retries > MAX_RETRIES) return MFT_ERR_NOCONV;
-            h = (t > t_prev ? 0.5 * (t - t_prev) : 0.25 * fabs(h));
+            h = (t > t_prev ? shrink * (t - t_prev) : 0.25 * fabs(h));
             t = t_prev;
             y[0] = y_prev[0];
             y[1] = y_prev[1];
@@ -592,12 +455,132 @@ static mft_status integrate_phase(mft_muller_path *path, enum phase ph, double t
             continue;
         }
         retries = 0;
-        tr->cur = (interval){ph, t_prev, {y_prev[0], y_prev[1]}, t};
-        if (!track_interval(path, tr, tol)) return MFT_ERR_NUMERIC;
         if (switching) break;
     }
     return MFT_OK;
 }
+
+/* ---- pull-off ---------------------------------------------------------------------------- */
+
+/* δ̄(ā) on a phase A interval k (nodes k, k+1) from the quintic Hermite interpolant. */
+static double dense_delta_of_a(const mft_muller_path *path, size_t k, double a) {
+    return hermite5(path->a[k + 1], path->a[k], path->d[k + 1], path->dd[k + 1], path->d2d[k + 1],
+                    path->d[k], path->dd[k], path->d2d[k], a);
+}
+
+typedef struct {
+    const mft_muller_path *path;
+    size_t k; /* interval */
+} interval_fn;
+
+/* Trend of the load (phase D interval: as a function of δ̄; phase A: of ā). */
+static double dense_trend(double x, void *vp) {
+    const interval_fn *f = vp;
+    if (f->k < f->path->switch_index) {
+        const double a = mft_muller_path_a_bar(f->path, x);
+        return load_trend(&f->path->params, PHASE_D, a, x);
+    }
+    return load_trend(&f->path->params, PHASE_A, x, dense_delta_of_a(f->path, f->k, x));
+}
+
+static double dense_load(double d, void *vp) {
+    const interval_fn *f = vp;
+    return mft_jkr_load_bar(mft_muller_path_a_bar(f->path, d), d);
+}
+
+/* The exact load at a point of interval k, re-integrated from the interval's start node;
+ * x is δ̄ on a phase D interval and ā on a phase A one. */
+static int exact_point(mft_muller_path *path, size_t k, double x, double *a, double *d) {
+    double y0[2], y[2];
+    if (k < path->switch_index) {
+        y0[0] = path->a[k];
+        y0[1] = 0.0;
+        if (!integrate_to(path, PHASE_D, -path->d[k], y0, -x, y)) return 0;
+        phase_point(PHASE_D, -x, y, a, d);
+    } else {
+        y0[0] = path->d[k];
+        y0[1] = 0.0;
+        if (!integrate_to(path, PHASE_A, -path->a[k], y0, -x, y)) return 0;
+        phase_point(PHASE_A, -x, y, a, d);
+    }
+    return 1;
+}
+
+static void pull_off_candidate(mft_muller_path *path, double a, double d, int prefer) {
+    mft_muller_summary *s = &path->summary;
+    const double F = mft_jkr_load_bar(a, d);
+    /* a root of the trend places the minimum better than any comparison of flat values: it
+     * wins ties to rounding */
+    const double slack = prefer ? 1e-13 * fabs(F) : 0.0;
+    if (-F > s->pull_off_bar - slack) {
+        s->pull_off_bar = fmax(-F, s->pull_off_bar);
+        s->delta_bar_pull_off = d;
+        s->a_bar_pull_off = a;
+    }
+}
+
+/* The most tensile load of the solved path. Where the ODE is not stiff the minimum is the root
+ * of the load's trend, bracketed by a sign change between nodes and solved on the dense output
+ * (Brent); in the stiff limit the trend is noisy and the load itself is minimised around a
+ * node lower than its neighbours. Either way the load is then re-integrated exactly at the
+ * point found, so the value does not depend on the interpolant. */
+static int locate_pull_off(mft_muller_path *path) {
+    const size_t m = path->count;
+    int roots = 0;
+    for (size_t k = 0; k < m; ++k) pull_off_candidate(path, path->a[k], path->d[k], 0);
+    for (size_t k = 0; !path->stiff && k + 1 < m; ++k) {
+        interval_fn f = {path, k};
+        const int phase_a = k >= path->switch_index;
+        const double lo = phase_a ? path->a[k + 1] : path->d[k + 1];
+        const double hi = phase_a ? path->a[k] : path->d[k];
+        /* the unloading runs from hi to lo: the trend goes − to + along it */
+        const double s_hi = dense_trend(hi, &f), s_lo = dense_trend(lo, &f);
+        if (s_hi < 0.0 && s_lo >= 0.0) {
+            gsl_function fn = {dense_trend, &f};
+            if (gsl_root_fsolver_set(path->root, &fn, lo, hi) != GSL_SUCCESS) return 0;
+            for (int it = 0; it < BRENT_MAX_ITER; ++it) {
+                if (gsl_root_fsolver_iterate(path->root) != GSL_SUCCESS) return 0;
+                if (gsl_root_test_interval(gsl_root_fsolver_x_lower(path->root),
+                                           gsl_root_fsolver_x_upper(path->root), 1e-15,
+                                           1e-15) == GSL_SUCCESS)
+                    break;
+            }
+            double a, d;
+            if (!exact_point(path, k, gsl_root_fsolver_root(path->root), &a, &d)) return 0;
+            pull_off_candidate(path, a, d, 1);
+            ++roots;
+        }
+    }
+    for (size_t k = 1; roots == 0 && k + 1 < m; ++k) {
+        interval_fn f = {path, k};
+        /* node k lower than both neighbours: minimise over [d[k+1], d[k−1]] */
+        const double F0 = mft_jkr_load_bar(path->a[k - 1], path->d[k - 1]);
+        const double F1 = mft_jkr_load_bar(path->a[k], path->d[k]);
+        const double F2 = mft_jkr_load_bar(path->a[k + 1], path->d[k + 1]);
+        if (!(F1 < F0 && F1 < F2)) continue;
+        gsl_function fn = {dense_load, &f};
+        if (gsl_min_fminimizer_set_with_values(path->brent, &fn, path->d[k], F1, path->d[k + 1],
+                                               F2, path->d[k - 1], F0) != GSL_SUCCESS)
+            return 0;
+        for (int it = 0; it < BRENT_MAX_ITER; ++it) {
+            if (gsl_min_fminimizer_iterate(path->brent) != GSL_SUCCESS) return 0;
+            if (gsl_min_test_interval(gsl_min_fminimizer_x_lower(path->brent),
+                                      gsl_min_fminimizer_x_upper(path->brent), 1e-12, 1e-12) ==
+                GSL_SUCCESS)
+                break;
+        }
+        const double d_min = gsl_min_fminimizer_x_minimum(path->brent);
+        /* re-integrate exactly in the interval that holds d_min */
+        const size_t j = d_min >= path->d[k] ? k - 1 : k;
+        const double x = j >= path->switch_index ? mft_muller_path_a_bar(path, d_min) : d_min;
+        double a, d;
+        if (!exact_point(path, j, x, &a, &d)) return 0;
+        pull_off_candidate(path, a, d, 0);
+    }
+    return 1;
+}
+
+/* ---- solve ----------------------------------------------------------------------------- */
 
 mft_status mft_muller_path_solve(mft_muller_path *path, double n, double K, double a_bar_start,
                                  double delta_bar_start, double tol) {
@@ -621,51 +604,52 @@ mft_status mft_muller_path_solve(mft_muller_path *path, double n, double K, doub
 
     gsl_error_handler_t *old_handler = gsl_set_error_handler_off();
     path->params = (rate_params){n, 1.0 / n, K};
+    /* Relaxation rate onto the JKR branch, |∂q/∂ā| ~ K^n/n on the slow manifold: beyond
+     * STIFF_RATE an explicit stepper would be limited by stability, not accuracy. */
+    path->stiff = pow(K, n) / n > STIFF_RATE;
+    path->step = path->stiff ? path->implicit_step : path->explicit_step;
     gsl_odeiv2_control_init(path->control, 1e-3 * tol, tol, 1.0, 0.0);
     path->tol = tol;
     mft_muller_summary *sum = &path->summary;
     sum->a_bar_start = a_bar_start;
     sum->delta_bar_start = delta_bar_start;
-    tracker tr = {.have_prev = 0};
     mft_status st = MFT_OK;
     size_t steps = 0;
     double t = -delta_bar_start, y[2] = {a_bar_start, 0.0};
     if (!push_node(path, a_bar_start, delta_bar_start, PHASE_D, 0)) goto out_of_memory;
-    pull_off_candidate(path, a_bar_start, delta_bar_start);
 
     /* Sticking: with G < Δγ0 (or a compressive crack tip) ā stays put until G = Δγ0. The load
      * is linear in δ̄ there, so the work is exact. */
     const double d_eq = mft_jkr_equilibrium_delta_bar(a_bar_start);
     if (delta_bar_start > d_eq) {
         const double a = a_bar_start, u0 = delta_bar_start - a * a, u1 = d_eq - a * a;
-        tr.cur = (interval){PHASE_D, t, {y[0], y[1]}, -d_eq};
         y[1] = a * (u0 * u0 - u1 * u1);
         t = -d_eq;
         if (!push_node(path, a, d_eq, PHASE_D, 0)) goto out_of_memory;
-        if (!track_interval(path, &tr, tol)) goto numeric;
     }
 
     /* Phase D: t = −δ̄ until q >= Q_SWITCH; phase A: t = −ā from the switch node exactly to
      * t = 0 (detachment). */
-    st = integrate_phase(path, PHASE_D, t, y, &tr, &steps, tol);
+    st = integrate_phase(path, PHASE_D, t, y, &steps);
     if (st != MFT_OK) goto failed;
     path->switch_index = path->count - 1;
     const size_t k = path->switch_index;
     double ya[2] = {path->d[k], y[1]};
-    st = integrate_phase(path, PHASE_A, -path->a[k], ya, &tr, &steps, tol);
+    st = integrate_phase(path, PHASE_A, -path->a[k], ya, &steps);
     if (st != MFT_OK) goto failed;
     path->a[path->count - 1] = 0.0; /* t = 0 exactly, written as such */
     sum->delta_bar_detach = ya[0];
     sum->work_bar = ya[1];
     sum->steps = steps;
+    if (!locate_pull_off(path)) {
+        st = MFT_ERR_NUMERIC;
+        goto failed;
+    }
     gsl_set_error_handler(old_handler);
     return MFT_OK;
 
 out_of_memory:
     st = MFT_ERR_NOMEM;
-    goto failed;
-numeric:
-    st = MFT_ERR_NUMERIC;
 failed:
     gsl_set_error_handler(old_handler);
     if (st == MFT_ERR_NOMEM)
