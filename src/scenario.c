@@ -169,13 +169,7 @@ static const key_spec keys[KEY_COUNT] = {
 static const key_id lattice_needs[] = {K_SIDE, K_DENSITY, K_HEIGHT_MEAN, K_RADIUS_MIN};
 static const key_id file_needs[] = {K_FILE};
 
-static const char *const kind_names[] = {
-    [MFT_SURFACE_SMOOTH] = "smooth",
-    [MFT_SURFACE_LATTICE] = "lattice",
-    [MFT_SURFACE_RANDOM] = "random",
-    [MFT_SURFACE_FILE] = "file",
-};
-#define KIND_COUNT (sizeof kind_names / sizeof kind_names[0])
+#define KIND_COUNT ((size_t)MFT_SURFACE_FILE + 1) /* names: mft_surface_kind_name */
 
 /* How a dimension is named in "unit 'N' is not a length (expected m)". */
 static const struct {
@@ -758,7 +752,7 @@ static mft_status assign_kind(parse_ctx *ctx, const char *value, char *why, size
     size_t len = strlen(value);
     const char *s = trim_span(value, &len);
     for (size_t i = 0; i < KIND_COUNT; i++)
-        if (span_equals(s, len, kind_names[i])) {
+        if (span_equals(s, len, mft_surface_kind_name((mft_surface_kind)i))) {
             ctx->out->surface.kind = (mft_surface_kind)i;
             return MFT_OK;
         }
@@ -1294,9 +1288,4 @@ mft_status mft_quantity_parse(const char *text, const char *si_unit, double *val
     uselocale(previous);
     freelocale(c_locale);
     return status;
-}
-
-const char *mft_surface_kind_name(mft_surface_kind kind) {
-    if ((size_t)kind < KIND_COUNT) return kind_names[kind];
-    return "unknown";
 }

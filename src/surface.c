@@ -72,3 +72,13 @@ const double *mft_surface_x_m(const mft_surface *s) { return s->x_m; }
 const double *mft_surface_y_m(const mft_surface *s) { return s->y_m; }
 const double *mft_surface_height_m(const mft_surface *s) { return s->height_m; }
 const double *mft_surface_radius_m(const mft_surface *s) { return s->radius_m; }
+
+const char *mft_surface_kind_name(mft_surface_kind kind) {
+    switch (kind) {
+    case MFT_SURFACE_SMOOTH: return "smooth";
+    case MFT_SURFACE_LATTICE: return "lattice";
+    case MFT_SURFACE_RANDOM: return "random";
+    case MFT_SURFACE_FILE: return "file";
+    }
+    return "unknown";
+}

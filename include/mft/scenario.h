@@ -37,6 +37,7 @@
 #include "mft/contact.h" /* MFT_UNLOADING_* */
 #include "mft/material.h"
 #include "mft/status.h"
+#include "mft/surface.h" /* mft_surface_kind */
 
 #ifdef __cplusplus
 extern "C" {
@@ -45,12 +46,6 @@ extern "C" {
 #define MFT_SCENARIO_LIST_MAX 64   /* most values in one list key */
 #define MFT_SCENARIO_PATH_MAX 4096 /* longest file path */
 
-typedef enum {
-    MFT_SURFACE_SMOOTH = 0, /* one sphere of radius R_L: the smooth sample */
-    MFT_SURFACE_LATTICE,
-    MFT_SURFACE_RANDOM,
-    MFT_SURFACE_FILE
-} mft_surface_kind;
 
 
 typedef struct {
@@ -117,8 +112,6 @@ mft_status mft_scenario_parse(const char *text, size_t len, const char *name,
 mft_status mft_quantity_parse(const char *text, const char *si_unit, double *value_si,
                               mft_error *err);
 
-/* Name of a surface kind ("smooth", ...). */
-const char *mft_surface_kind_name(mft_surface_kind kind);
 
 #ifdef __cplusplus
 }
