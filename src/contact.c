@@ -16,6 +16,10 @@
 #include <gsl/gsl_min.h>
 #include <gsl/gsl_roots.h>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 #include "internal.h"
 #include "mft/contact.h"
 #include "mft/jkr.h"
@@ -31,6 +35,17 @@ typedef struct {
     double *delta_m, *force_N, *area_m2, *contact_line_m;
     size_t *contacts;
 } curve_buffer;
+
+typedef struct {
+    double F, A, L;
+    size_t N;
+} totals;
+
+/* Nodes of many Muller paths, one array per stored quantity (a, d, da, d2a, dd, d2d). */
+typedef struct {
+    size_t count, capacity;
+    double *v[6];
+} node_store;
 
 struct mft_contact {
     mft_material material;
@@ -51,20 +66,21 @@ struct mft_contact {
     /* last unloading */
     int unloaded;
     unsigned mode;
-    /* viscoelastic paths, stored compactly: contact i has nodes [offset[i], offset[i+1]) */
-    mft_muller_path *solver;
-    size_t *path_offset, *path_switch;
-    size_t store_count, store_capacity;
-    double *store[6]; /* a, d, da, d2a, dd, d2d */
+    /* viscoelastic paths: one solver and one compact node store per thread; path i has
+     * path_count[i] nodes from path_offset[i] in store path_store[i] */
+    int threads;
+    mft_muller_path **solvers;
+    node_store *stores;
+    int *path_store;
+    size_t *path_offset, *path_count, *path_switch;
+    double *path_work_bar; /* per contact, summed in index order afterwards */
+    size_t *path_steps;
 
     curve_buffer load_curve, unload_curve;
-    double *sample_m; /* work array of sample abscissae */
+    double *sample_m;        /* work arrays: sample abscissae ... */
+    totals *sample_totals;   /* ... and the totals there */
 };
 
-typedef struct {
-    double F, A, L;
-    size_t N;
-} totals;
 
 /* ---- create / free --------------------------------------------------------------------- */
 
@@ -108,13 +124,21 @@ void mft_contact_free(mft_contact *c) {
     free(c->F0_N);
     free(c->a_max_bar);
     free(c->release_m);
+    free(c->path_store);
     free(c->path_offset);
+    free(c->path_count);
     free(c->path_switch);
-    for (int k = 0; k < 6; ++k) free(c->store[k]);
-    mft_muller_path_free(c->solver);
+    free(c->path_work_bar);
+    free(c->path_steps);
+    for (int t = 0; c->solvers && t < c->threads; ++t) mft_muller_path_free(c->solvers[t]);
+    for (int t = 0; c->stores && t < c->threads; ++t)
+        for (int k = 0; k < 6; ++k) free(c->stores[t].v[k]);
+    free(c->solvers);
+    free(c->stores);
     curve_release(&c->load_curve);
     curve_release(&c->unload_curve);
     free(c->sample_m);
+    free(c->sample_totals);
     free(c);
 }
 
@@ -154,14 +178,30 @@ mft_contact *mft_contact_create(const mft_surface *surface, const mft_material *
     c->F0_N = malloc(n * sizeof(double));
     c->a_max_bar = malloc(n * sizeof(double));
     c->release_m = malloc(n * sizeof(double));
-    c->path_offset = malloc((n + 1) * sizeof(size_t));
+    c->path_store = malloc(n * sizeof(int));
+    c->path_offset = malloc(n * sizeof(size_t));
+    c->path_count = malloc(n * sizeof(size_t));
     c->path_switch = malloc(n * sizeof(size_t));
-    c->solver = mft_muller_path_create();
+    c->path_work_bar = malloc(n * sizeof(double));
+    c->path_steps = malloc(n * sizeof(size_t));
+#ifdef _OPENMP
+    c->threads = omp_get_max_threads();
+#else
+    c->threads = 1;
+#endif
+    c->solvers = calloc((size_t)c->threads, sizeof *c->solvers);
+    c->stores = calloc((size_t)c->threads, sizeof *c->stores);
+    int solvers_ok = c->solvers != NULL && c->stores != NULL;
+    for (int t = 0; solvers_ok && t < c->threads; ++t)
+        solvers_ok = (c->solvers[t] = mft_muller_path_create()) != NULL;
     /* samples: the uniform grid plus one point per release event and the pull-off */
     const size_t samples = curve_points + n + 2;
     c->sample_m = malloc(samples * sizeof(double));
+    c->sample_totals = malloc(samples * sizeof(totals));
     if (!c->gap_m || !c->radius_m || !c->a0_m || !c->delta0_m || !c->F0_N || !c->a_max_bar ||
-        !c->release_m || !c->path_offset || !c->path_switch || !c->solver || !c->sample_m ||
+        !c->release_m || !c->path_store || !c->path_offset || !c->path_count ||
+        !c->path_switch || !c->path_work_bar || !c->path_steps || !solvers_ok || !c->sample_m ||
+        !c->sample_totals ||
         !curve_alloc(&c->load_curve, curve_points + 1) ||
         !curve_alloc(&c->unload_curve, curve_points + 2 * n + 2))
         goto nomem;
@@ -217,9 +257,9 @@ static void add_contact(const mft_contact *c, size_t i, double a_bar, double d_b
 
 static mft__path_view path_of(const mft_contact *c, size_t i) {
     const size_t o = c->path_offset[i];
-    return (mft__path_view){c->path_offset[i + 1] - o, c->path_switch[i], c->store[0] + o,
-                            c->store[1] + o, c->store[2] + o, c->store[3] + o,
-                            c->store[4] + o, c->store[5] + o};
+    double *const *v = c->stores[c->path_store[i]].v;
+    return (mft__path_view){c->path_count[i], c->path_switch[i], v[0] + o, v[1] + o,
+                            v[2] + o,          v[3] + o,          v[4] + o, v[5] + o};
 }
 
 /* Totals at approach Δ on a branch. Loading uses asperities 0 .. limit−1 (those with g_i <= Δ
@@ -253,6 +293,52 @@ static totals totals_at(const mft_contact *c, enum branch b, double delta_m, siz
         break;
     }
     return t;
+}
+
+/* Totals at monotone samples xs[0 .. m): the same sums as totals_at, organised for speed.
+ * Samples are cut into blocks of fixed size (not depending on the thread count); within a
+ * block every contact walks through the samples, starting each evaluation from the previous
+ * one (warm Newton start, path node hint). Blocks run in parallel; each sample's sum runs over
+ * the contacts in index order, so the result is the same for any number of threads. */
+#define SAMPLE_BLOCK 64
+static void totals_at_samples(const mft_contact *c, enum branch b, const double *xs, size_t m,
+                              totals *out) {
+    const long blocks = (long)((m + SAMPLE_BLOCK - 1) / SAMPLE_BLOCK);
+    const size_t n = b == BRANCH_LOADING ? c->count : c->active;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (long blk = 0; blk < blocks; ++blk) {
+        const size_t j0 = (size_t)blk * SAMPLE_BLOCK;
+        const size_t j1 = j0 + SAMPLE_BLOCK < m ? j0 + SAMPLE_BLOCK : m;
+        for (size_t j = j0; j < j1; ++j) out[j] = (totals){0.0, 0.0, 0.0, 0};
+        for (size_t i = 0; i < n; ++i) {
+            double a_prev = 0.0;
+            size_t hint = 0;
+            mft__path_view v = {0};
+            if (b == BRANCH_VISCOELASTIC) v = path_of(c, i);
+            for (size_t j = j0; j < j1; ++j) {
+                const double x = xs[j];
+                double d_bar, a_bar;
+                if (b == BRANCH_LOADING) {
+                    if (c->gap_m[i] > x) continue;
+                    d_bar = (x - c->gap_m[i]) / c->delta0_m[i];
+                } else if (b == BRANCH_ELASTIC) {
+                    if (x < c->release_m[i]) continue;
+                    d_bar = fmax((x - c->gap_m[i]) / c->delta0_m[i], MFT_JKR_D_FIXED_GRIP);
+                } else {
+                    if (!(x > c->release_m[i])) continue;
+                    d_bar = (x - c->gap_m[i]) / c->delta0_m[i];
+                }
+                if (b == BRANCH_VISCOELASTIC)
+                    a_bar = mft__path_view_a_bar_hint(&v, d_bar, &hint);
+                else
+                    a_bar = a_prev > 0.0 ? mft__jkr_a_bar_from_delta_bar_near(d_bar, a_prev)
+                                         : mft_jkr_a_bar_from_delta_bar(d_bar);
+                if (!(a_bar > 0.0)) continue;
+                a_prev = a_bar;
+                add_contact(c, i, a_bar, d_bar, &out[j]);
+            }
+        }
+    }
 }
 
 /* ---- loading --------------------------------------------------------------------------- */
@@ -368,10 +454,10 @@ mft_status mft_contact_load(mft_contact *c, double max_load_N, mft_loading_resul
     curve_buffer *cb = &c->load_curve;
     cb->count = 0;
     const size_t P = c->curve_points;
-    for (size_t j = 0; j < P; ++j) {
-        const double d = j + 1 == P ? delta_max : delta_max * (double)j / (double)(P - 1);
-        curve_push(cb, d, totals_at(c, BRANCH_LOADING, d, c->count));
-    }
+    for (size_t j = 0; j < P; ++j)
+        c->sample_m[j] = j + 1 == P ? delta_max : delta_max * (double)j / (double)(P - 1);
+    totals_at_samples(c, BRANCH_LOADING, c->sample_m, P, c->sample_totals);
+    for (size_t j = 0; j < P; ++j) curve_push(cb, c->sample_m[j], c->sample_totals[j]);
     c->loading = r;
     c->loaded = 1;
     *out = r;
@@ -402,27 +488,29 @@ mft_status mft_contact_probe(mft_contact *c, double load_N, mft_probe_result *ou
 
 /* ---- unloading ------------------------------------------------------------------------- */
 
-/* Appends a solved path's nodes (with derivatives) to the compact store. */
-static int store_path(mft_contact *c, size_t i, const mft_muller_path *path) {
+/* Appends a solved path's nodes (with derivatives) to a thread's compact store (amortised
+ * growth: the buffers are kept across unloadings). */
+static int store_path(mft_contact *c, int t, size_t i, const mft_muller_path *path) {
     mft__path_view v;
     mft__muller_path_view(path, &v);
-    if (c->store_count + v.count > c->store_capacity) {
-        size_t cap = c->store_capacity ? c->store_capacity : 4096;
-        while (cap < c->store_count + v.count) cap *= 2;
+    node_store *st = &c->stores[t];
+    if (st->count + v.count > st->capacity) {
+        size_t cap = st->capacity ? st->capacity : 4096;
+        while (cap < st->count + v.count) cap *= 2;
         for (int k = 0; k < 6; ++k) {
-            double *grown = realloc(c->store[k], cap * sizeof(double));
+            double *grown = realloc(st->v[k], cap * sizeof(double));
             if (grown == NULL) return 0;
-            c->store[k] = grown;
+            st->v[k] = grown;
         }
-        c->store_capacity = cap;
+        st->capacity = cap;
     }
     const double *src[6] = {v.a, v.d, v.da, v.d2a, v.dd, v.d2d};
-    for (int k = 0; k < 6; ++k)
-        memcpy(c->store[k] + c->store_count, src[k], v.count * sizeof(double));
-    c->path_offset[i] = c->store_count;
+    for (int k = 0; k < 6; ++k) memcpy(st->v[k] + st->count, src[k], v.count * sizeof(double));
+    c->path_store[i] = t;
+    c->path_offset[i] = st->count;
+    c->path_count[i] = v.count;
     c->path_switch[i] = v.switch_index;
-    c->store_count += v.count;
-    c->path_offset[i + 1] = c->store_count;
+    st->count += v.count;
     return 1;
 }
 
@@ -444,24 +532,22 @@ static int compare_desc(const void *pa, const void *pb) {
 /* Pull-off: the lowest sample brackets the minimum with its neighbours; Brent's minimiser
  * refines it on the continuous total (for elastic unloading a bracket never contains a release,
  * since releases are samples themselves). */
-static void locate_pull_off(const mft_contact *c, enum branch b, const double *xs, size_t m,
-                            double *F_min, double *x_min) {
+static void locate_pull_off(const mft_contact *c, enum branch b, const double *xs,
+                            const totals *ts, size_t m, double *F_min, double *x_min) {
     size_t j = 0;
     unload_probe up = {c, b};
     double best = INFINITY;
-    for (size_t k = 0; k < m; ++k) {
-        const double F = unload_force(xs[k], &up);
-        if (F < best) {
-            best = F;
+    for (size_t k = 0; k < m; ++k)
+        if (ts[k].F < best) {
+            best = ts[k].F;
             j = k;
         }
-    }
     *F_min = best;
     *x_min = xs[j];
     if (j == 0 || j + 1 >= m) return;
     /* xs descending: bracket [xs[j+1], xs[j-1]] around xs[j] */
     const double lo = xs[j + 1], hi = xs[j - 1];
-    const double F_lo = unload_force(lo, &up), F_hi = unload_force(hi, &up);
+    const double F_lo = ts[j + 1].F, F_hi = ts[j - 1].F;
     if (b == BRANCH_ELASTIC) {
         /* a release at xs[j] or xs[j+1] makes the total jump there: minimise only above it */
         for (size_t i = 0; i < c->active; ++i)
@@ -506,22 +592,45 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
     r.work_J = 0.0;
 
     if (visco) {
-        c->store_count = 0;
-        for (size_t i = 0; i < c->active; ++i) {
+        /* contacts are independent: solved in parallel, each into its own slot, and summed
+         * in index order afterwards so the result does not depend on the thread count */
+        for (int t = 0; t < c->threads; ++t) c->stores[t].count = 0;
+        size_t failed_at = c->active;
+        mft_status failed_status = MFT_OK;
+        const long active = (long)c->active;
+#pragma omp parallel for schedule(dynamic, 4)
+        for (long li = 0; li < active; ++li) {
+            const size_t i = (size_t)li;
+#ifdef _OPENMP
+            const int t = omp_get_thread_num();
+#else
+            const int t = 0;
+#endif
             const double K = mft_muller_K(&c->material, c->radius_m[i], beta);
             const double d_bar = (delta_max - c->gap_m[i]) / c->delta0_m[i];
-            const mft_status st =
-                mft_muller_path_solve(c->solver, c->material.gent_schultz_n, K, c->a_max_bar[i],
-                                      d_bar, tol);
-            if (st != MFT_OK)
-                return mft__error_set(err, st, "contact: asperity at gap %g m: %s", c->gap_m[i],
-                                      mft_muller_path_error(c->solver));
-            if (!store_path(c, i, c->solver))
-                return mft__error_set(err, MFT_ERR_NOMEM, "contact: out of memory for paths");
-            const mft_muller_summary *s = mft_muller_path_summary(c->solver);
+            mft_status st = mft_muller_path_solve(c->solvers[t], c->material.gent_schultz_n, K,
+                                                  c->a_max_bar[i], d_bar, tol);
+            if (st == MFT_OK && !store_path(c, t, i, c->solvers[t])) st = MFT_ERR_NOMEM;
+            if (st != MFT_OK) {
+#pragma omp critical(mft_contact_failure)
+                if (i < failed_at) { /* report the first failing contact, whatever the order */
+                    failed_at = i;
+                    failed_status = st;
+                    mft__error_set(err, st, "contact: asperity at gap %g m: %s", c->gap_m[i],
+                                   st == MFT_ERR_NOMEM ? "out of memory for its path"
+                                                       : mft_muller_path_error(c->solvers[t]));
+                }
+                continue;
+            }
+            const mft_muller_summary *s = mft_muller_path_summary(c->solvers[t]);
             c->release_m[i] = c->gap_m[i] + s->delta_bar_detach * c->delta0_m[i];
-            r.work_J += c->F0_N[i] * c->delta0_m[i] * s->work_bar;
-            r.integration_steps += s->steps;
+            c->path_work_bar[i] = s->work_bar;
+            c->path_steps[i] = s->steps;
+        }
+        if (failed_status != MFT_OK) return failed_status;
+        for (size_t i = 0; i < c->active; ++i) {
+            r.work_J += c->F0_N[i] * c->delta0_m[i] * c->path_work_bar[i];
+            r.integration_steps += c->path_steps[i];
         }
     } else {
         const double P_c = mft_jkr_work_potential_bar(MFT_JKR_A_FIXED_GRIP);
@@ -550,9 +659,10 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
         for (size_t i = 0; i < c->active; ++i) c->sample_m[m++] = c->release_m[i];
     qsort(c->sample_m, m, sizeof(double), compare_desc);
 
+    totals_at_samples(c, b, c->sample_m, m, c->sample_totals);
     gsl_error_handler_t *old = gsl_set_error_handler_off();
     double F_min, x_min;
-    locate_pull_off(c, b, c->sample_m, m, &F_min, &x_min);
+    locate_pull_off(c, b, c->sample_m, c->sample_totals, m, &F_min, &x_min);
     gsl_set_error_handler(old);
     r.pull_off_N = -F_min;
     r.delta_at_pull_off_m = x_min;
@@ -567,7 +677,7 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
             if (x_min > x) curve_push(cb, x_min, totals_at(c, b, x_min, c->count));
             pull_off_written = 1;
         }
-        curve_push(cb, x, totals_at(c, b, x, c->count));
+        curve_push(cb, x, c->sample_totals[k]);
         if (!visco) {
             /* just below a release: same Δ without the released contacts */
             int releases = 0;

@@ -51,6 +51,12 @@ typedef struct {
 void mft__muller_path_view(const mft_muller_path *path, mft__path_view *view);
 /* ā at δ̄ on the path (quintic Hermite dense output); ā_start above the start, 0 past detachment. */
 double mft__path_view_a_bar(const mft__path_view *path, double delta_bar);
+/* The same with a node index hint, updated: cheap for monotone sequences of δ̄. */
+double mft__path_view_a_bar_hint(const mft__path_view *path, double delta_bar, size_t *hint);
+
+/* Stable-branch ā for δ̄ >= δ̄_c like mft_jkr_a_bar_from_delta_bar, from a guess (a previous
+ * ā of a monotone sequence): two or three Newton steps instead of six or more. */
+double mft__jkr_a_bar_from_delta_bar_near(double delta_bar, double a_guess);
 
 /* ---- output helpers (src/output.c) ---- */
 

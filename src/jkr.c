@@ -39,14 +39,9 @@ double mft_jkr_equilibrium_load_bar(double a_bar) {
 /* s_c = ā_c^(1/2) = 6^(-1/3): where d(3s⁴ − 2s)/ds = 12s³ − 2 vanishes. */
 static double fixed_grip_s(void) { return cbrt(1.0 / 6.0); }
 
-double mft_jkr_a_bar_from_delta_bar(double delta_bar) {
-    const double s_c = fixed_grip_s();
-    const double delta_c = 3.0 * s_c * s_c * s_c * s_c - 2.0 * s_c;
-    if (!isfinite(delta_bar) || delta_bar < delta_c) return NAN;
-    /* f(s) = 3s⁴ − 2s − δ̄ is increasing and convex on [s_c, ∞), so Newton started above the
-     * root decreases monotonically onto it without overshoot. s0 = 1 + (δ̄⁺/3)^(1/4) is above
-     * it: f(s0) >= 1 + 10 (δ̄⁺/3)^(1/4) > 0 since (1+x)⁴ >= 1 + 4x + x⁴. */
-    double s = 1.0 + sqrt(sqrt(fmax(delta_bar, 0.0) / 3.0));
+/* Newton on f(s) = 3s⁴ − 2s − δ̄ from s above the root: f is increasing and convex on
+ * [s_c, ∞), so the iterates decrease monotonically onto the root without overshoot. */
+static double newton_from_above(double s, double delta_bar, double s_c) {
     for (int it = 0; it < 200; ++it) {
         const double s2 = s * s;
         const double f = 3.0 * s2 * s2 - 2.0 * s - delta_bar;
@@ -54,11 +49,36 @@ double mft_jkr_a_bar_from_delta_bar(double delta_bar) {
         if (!(f > 0.0) || !(df > 0.0)) break; /* reached the root to rounding */
         const double step = f / df;
         const double next = s - step;
-        if (!(next < s) || next < s_c) { s = fmax(next, s_c); break; }
+        if (!(next < s) || next < s_c) {
+            s = fmax(next, s_c);
+            break;
+        }
         s = next;
         if (step <= 4.0 * 2.220446049250313e-16 * s) break;
     }
     return s * s;
+}
+
+double mft_jkr_a_bar_from_delta_bar(double delta_bar) {
+    const double s_c = fixed_grip_s();
+    const double delta_c = 3.0 * s_c * s_c * s_c * s_c - 2.0 * s_c;
+    if (!isfinite(delta_bar) || delta_bar < delta_c) return NAN;
+    /* s0 = 1 + (δ̄⁺/3)^(1/4) is above the root: f(s0) >= 1 + 10 (δ̄⁺/3)^(1/4) > 0 since
+     * (1+x)⁴ >= 1 + 4x + x⁴. */
+    return newton_from_above(1.0 + sqrt(sqrt(fmax(delta_bar, 0.0) / 3.0)), delta_bar, s_c);
+}
+
+double mft__jkr_a_bar_from_delta_bar_near(double delta_bar, double a_guess) {
+    const double s_c = fixed_grip_s();
+    const double delta_c = 3.0 * s_c * s_c * s_c * s_c - 2.0 * s_c;
+    double s = sqrt(a_guess);
+    if (!(s > s_c * (1.0 + 1e-3)) || !(delta_bar >= delta_c) || !isfinite(delta_bar))
+        return mft_jkr_a_bar_from_delta_bar(delta_bar);
+    const double f = 3.0 * s * s * s * s - 2.0 * s - delta_bar;
+    /* from below, one Newton step lands above the root (the tangent of a convex function lies
+     * below it) */
+    if (f < 0.0) s -= f / (12.0 * s * s * s - 2.0);
+    return newton_from_above(s, delta_bar, s_c);
 }
 
 double mft_jkr_a_bar_from_load_bar(double load_bar) {

@@ -680,11 +680,25 @@ double mft_muller_path_a_bar(const mft_muller_path *path, double delta_bar) {
 }
 
 double mft__path_view_a_bar(const mft__path_view *path, double delta_bar) {
+    size_t hint = 0;
+    return mft__path_view_a_bar_hint(path, delta_bar, &hint);
+}
+
+/* Interval k with d[k] >= δ̄ > d[k+1] (δ̄ decreases along the nodes), from a hint: a caller
+ * walking monotone samples finds it in a step or two instead of a bisection. */
+static size_t find_interval(const mft__path_view *path, double delta_bar, size_t hint) {
     const size_t n = path->count;
-    if (n == 0 || !isfinite(delta_bar)) return NAN;
-    if (delta_bar >= path->d[0]) return path->a[0];
-    if (delta_bar <= path->d[n - 1]) return 0.0;
-    /* δ̄ decreases along the nodes: find k with d[k] >= δ̄ > d[k+1] */
+    size_t k = hint < n - 1 ? hint : 0;
+    for (int walk = 0; walk < 4; ++walk) {
+        if (path->d[k] >= delta_bar && delta_bar > path->d[k + 1]) return k;
+        if (path->d[k] < delta_bar) {
+            if (k == 0) break;
+            --k;
+        } else {
+            if (k + 2 >= n) break;
+            ++k;
+        }
+    }
     size_t lo = 0, hi = n - 1;
     while (hi - lo > 1) {
         const size_t mid = lo + (hi - lo) / 2;
@@ -693,7 +707,16 @@ double mft__path_view_a_bar(const mft__path_view *path, double delta_bar) {
         else
             hi = mid;
     }
-    const size_t k = lo;
+    return lo;
+}
+
+double mft__path_view_a_bar_hint(const mft__path_view *path, double delta_bar, size_t *hint) {
+    const size_t n = path->count;
+    if (n == 0 || !isfinite(delta_bar)) return NAN;
+    if (delta_bar >= path->d[0]) return path->a[0];
+    if (delta_bar <= path->d[n - 1]) return 0.0;
+    const size_t k = find_interval(path, delta_bar, *hint);
+    *hint = k;
     if (k + 1 <= path->switch_index)
         return hermite5(path->d[k], path->d[k + 1], path->a[k], path->da[k], path->d2a[k],
                         path->a[k + 1], path->da[k + 1], path->d2a[k + 1], delta_bar);
@@ -701,6 +724,7 @@ double mft__path_view_a_bar(const mft__path_view *path, double delta_bar) {
      * (Illinois), δ̄ increasing in ā on [a[k+1], a[k]]. */
     double a_lo = path->a[k + 1], a_hi = path->a[k];
     double f_lo = path->d[k + 1] - delta_bar, f_hi = path->d[k] - delta_bar;
+    const double f_tol = 1e-15 * (1.0 + fabs(delta_bar));
     int side = 0;
     double a = a_lo;
     for (int it = 0; it < 100; ++it) {
@@ -709,7 +733,7 @@ double mft__path_view_a_bar(const mft__path_view *path, double delta_bar) {
         const double f = hermite5(path->a[k + 1], path->a[k], path->d[k + 1], path->dd[k + 1],
                                   path->d2d[k + 1], path->d[k], path->dd[k], path->d2d[k], a) -
                          delta_bar;
-        if (f == 0.0 || a_hi - a_lo <= 1e-15 * a_hi) break;
+        if (fabs(f) <= f_tol || a_hi - a_lo <= 1e-15 * a_hi) break;
         if (f < 0.0) {
             a_lo = a;
             f_lo = f;
