@@ -2,12 +2,37 @@
 #ifndef MFT_APP_CLI_H
 #define MFT_APP_CLI_H
 
-/* Exit codes of every subcommand. */
-enum { EXIT_OK = 0, EXIT_FAILURE_RUN = 1, EXIT_USAGE = 2 };
+#include <stddef.h>
+#include <stdio.h>
+
+/* Exit codes of every subcommand; CLI_HELP: --help was shown, exit 0. */
+enum { EXIT_OK = 0, EXIT_FAILURE_RUN = 1, EXIT_USAGE = 2, CLI_HELP = -1 };
 
 int cmd_run(int argc, char **argv);
+int cmd_surface(int argc, char **argv);
 
 /* Prints "mft: <message>" to standard error. */
 void cli_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+
+#define CLI_MAX_OVERRIDES 256
+
+/* The options of a command that reads a scenario: SCENARIO [-o PATH] [--set S.K=V]... [-q]
+ * (and --realization K where allowed). */
+typedef struct {
+    const char *scenario, *output;
+    const char *overrides[CLI_MAX_OVERRIDES];
+    size_t override_count;
+    int quiet;
+    int allow_realization; /* set by the caller before parsing */
+    unsigned realization;
+} cli_scenario_args;
+
+/* Parses argv[1..argc) (argv[0] is the command's name); returns EXIT_OK, CLI_HELP after
+ * printing usage, or EXIT_USAGE after printing the error. */
+int cli_parse_scenario_args(int argc, char **argv, const char *command, cli_scenario_args *out,
+                            void (*usage)(FILE *));
+
+/* Decimal digits only, at most 10^9; 0 on success. */
+int cli_parse_unsigned(const char *text, unsigned *out);
 
 #endif

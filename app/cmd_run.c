@@ -7,8 +7,6 @@
 #include "cli.h"
 #include "mft/mft.h"
 
-#define MAX_OVERRIDES 256
-
 static void usage(FILE *out) {
     fprintf(out,
             "Usage: mft run SCENARIO [-o DIR] [--set SECTION.KEY=VALUE]... [--quiet]\n"
@@ -18,6 +16,8 @@ static void usage(FILE *out) {
             "  DIR/summary.json    inputs in SI, reference values, one object per cycle,\n"
             "                      mean and std over realizations\n"
             "  DIR/curves/*.csv    phase,delta_m,force_N,area_m2,contact_line_m,contacts\n"
+            "                      (and mean_*.csv over realizations when there are several)\n"
+            "  DIR/surfaces/r<k>.csv  the asperities of realization k (x_m,y_m,height_m,radius_m)\n"
             "Every file is written to a temporary name and renamed into place.\n"
             "\n"
             "Options:\n"
@@ -65,70 +65,28 @@ static void default_output(const char *scenario, char *out, size_t size) {
 }
 
 int cmd_run(int argc, char **argv) {
-    const char *scenario_path = NULL, *out_dir = NULL;
-    const char *overrides[MAX_OVERRIDES];
-    size_t n_overrides = 0;
-    progress_state ps = {0};
-    for (int i = 1; i < argc; ++i) {
-        const char *a = argv[i];
-        if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
-            usage(stdout);
-            return EXIT_OK;
-        } else if (strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) {
-            if (++i >= argc) {
-                cli_error("run: %s needs a folder", a);
-                return EXIT_USAGE;
-            }
-            out_dir = argv[i];
-        } else if (strcmp(a, "--set") == 0) {
-            if (++i >= argc) {
-                cli_error("run: --set needs SECTION.KEY=VALUE");
-                return EXIT_USAGE;
-            }
-            if (n_overrides >= MAX_OVERRIDES) {
-                cli_error("run: more than %d --set options", MAX_OVERRIDES);
-                return EXIT_USAGE;
-            }
-            overrides[n_overrides++] = argv[i];
-        } else if (strncmp(a, "--set=", 6) == 0) {
-            if (n_overrides >= MAX_OVERRIDES) {
-                cli_error("run: more than %d --set options", MAX_OVERRIDES);
-                return EXIT_USAGE;
-            }
-            overrides[n_overrides++] = a + 6;
-        } else if (strcmp(a, "-q") == 0 || strcmp(a, "--quiet") == 0) {
-            ps.quiet = 1;
-        } else if (a[0] == '-' && a[1] != '\0') {
-            cli_error("run: unknown option '%s' (try 'mft run --help')", a);
-            return EXIT_USAGE;
-        } else if (scenario_path == NULL) {
-            scenario_path = a;
-        } else {
-            cli_error("run: unexpected argument '%s' (one scenario per run)", a);
-            return EXIT_USAGE;
-        }
-    }
-    if (scenario_path == NULL) {
-        cli_error("run: no scenario file (try 'mft run --help')");
-        return EXIT_USAGE;
-    }
+    cli_scenario_args args = {0};
+    const int parsed = cli_parse_scenario_args(argc, argv, "run", &args, usage);
+    if (parsed != EXIT_OK) return parsed == CLI_HELP ? EXIT_OK : parsed;
     char default_dir[4096];
+    const char *out_dir = args.output;
     if (out_dir == NULL) {
-        default_output(scenario_path, default_dir, sizeof default_dir);
+        default_output(args.scenario, default_dir, sizeof default_dir);
         out_dir = default_dir;
     }
-
     mft_scenario *sc = malloc(sizeof *sc);
     if (sc == NULL) {
         cli_error("out of memory");
         return EXIT_FAILURE_RUN;
     }
     mft_error err = {0};
-    if (mft_scenario_load(scenario_path, overrides, n_overrides, sc, &err) != MFT_OK) {
+    if (mft_scenario_load(args.scenario, args.overrides, args.override_count, sc, &err) !=
+        MFT_OK) {
         cli_error("%s", err.message);
         free(sc);
         return EXIT_FAILURE_RUN;
     }
+    progress_state ps = {args.quiet, {0, 0}, {0, 0}};
     clock_gettime(CLOCK_MONOTONIC, &ps.start);
     ps.last = ps.start;
     const mft_run_options opts = {0.0, report_progress, &ps};
@@ -138,6 +96,6 @@ int cmd_run(int argc, char **argv) {
         cli_error("%s", err.message);
         return EXIT_FAILURE_RUN;
     }
-    if (!ps.quiet) fprintf(stderr, "mft: results in %s/summary.json\n", out_dir);
+    if (!args.quiet) fprintf(stderr, "mft: results in %s/summary.json\n", out_dir);
     return EXIT_OK;
 }

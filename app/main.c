@@ -30,7 +30,9 @@ static void usage(FILE *out) {
             "Commands:\n"
             "  run SCENARIO [-o DIR] [--set SECTION.KEY=VALUE]...\n"
             "                 run every loading-unloading cycle of a scenario file and write\n"
-            "                 DIR/summary.json and DIR/curves/*.csv\n"
+            "                 DIR/summary.json, DIR/curves/*.csv and DIR/surfaces/*.csv\n"
+            "  surface SCENARIO -o FILE [--realization K]\n"
+            "                 write the asperity CSV a scenario's realization would use\n"
             "\n"
             "Options:\n"
             "  -h, --help     show this help (mft COMMAND --help for a command's)\n"
@@ -55,6 +57,7 @@ int main(int argc, char **argv) {
         return EXIT_OK;
     }
     if (strcmp(cmd, "run") == 0) return cmd_run(argc - 1, argv + 1);
+    if (strcmp(cmd, "surface") == 0) return cmd_surface(argc - 1, argv + 1);
     cli_error("unknown command '%s' (try 'mft --help')", cmd);
     return EXIT_USAGE;
 }

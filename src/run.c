@@ -5,6 +5,7 @@
  * standard deviation over realizations; curves/<run>.csv with both branches of each cycle.
  * Every file is written atomically, summary.json last, so a folder with a summary is complete. */
 #include <locale.h>
+#include <stddef.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -175,16 +176,39 @@ static cJSON *scenario_json(const mft_scenario *sc) {
 
 static mft_surface *build_surface(const mft_scenario *sc, unsigned realization,
                                   mft_error *err) {
-    (void)realization;
-    switch (sc->surface.kind) {
-    case MFT_SURFACE_SMOOTH:
-        return mft_surface_create_smooth(sc->indenter_radius_m, err);
-    default:
-        mft__error_set(err, MFT_ERR_INVALID,
-                       "%s: [surface] kind = %s is not supported by mft %s (only smooth)",
-                       sc->source, mft_surface_kind_name(sc->surface.kind), mft_version());
-        return NULL;
-    }
+    const mft_surface_spec spec = {sc->surface.kind,          sc->surface.side_m,
+                                   sc->surface.density_m2,    sc->surface.height_mean_m,
+                                   sc->surface.height_sigma_m, sc->surface.radius_min_m,
+                                   sc->surface.radius_max_m,  sc->surface.file};
+    return mft_surface_generate(&spec, sc->indenter_radius_m, sc->surface.seed + realization,
+                                err);
+}
+
+/* Scalar results of one cycle, kept for the statistics over realizations (NaN: not defined
+ * for this cycle, e.g. no probe, or no elastic run to split the hysteresis against). */
+typedef struct {
+    double delta_max_m, contacts_at_max, area_at_max_m2, contact_line_at_max_m;
+    double pull_off_N, pull_off_over_jkr, delta_at_pull_off_m, delta_at_release_m;
+    double hysteresis_J, hysteresis_over_eah, hysteresis_elastic_J, hysteresis_viscous_J;
+    double probe_area_m2, probe_contact_line_m, probe_contacts;
+} cycle_scalars;
+
+static const struct {
+    const char *name;
+    size_t offset;
+} SCALARS[] = {
+#define SCALAR(field) {#field, offsetof(cycle_scalars, field)}
+    SCALAR(delta_max_m),          SCALAR(contacts_at_max),      SCALAR(area_at_max_m2),
+    SCALAR(contact_line_at_max_m), SCALAR(pull_off_N),          SCALAR(pull_off_over_jkr),
+    SCALAR(delta_at_pull_off_m),  SCALAR(delta_at_release_m),   SCALAR(hysteresis_J),
+    SCALAR(hysteresis_over_eah),  SCALAR(hysteresis_elastic_J), SCALAR(hysteresis_viscous_J),
+    SCALAR(probe_area_m2),        SCALAR(probe_contact_line_m), SCALAR(probe_contacts),
+#undef SCALAR
+};
+#define SCALAR_COUNT (sizeof SCALARS / sizeof SCALARS[0])
+
+static double scalar_of(const cycle_scalars *c, size_t k) {
+    return *(const double *)((const char *)c + SCALARS[k].offset);
 }
 
 /* Mean and sample standard deviation (n − 1; 0 for a single value). */
@@ -198,17 +222,143 @@ static void mean_std(const double *x, size_t n, double *mean, double *std) {
     *std = n > 1 ? sqrt(v / (double)(n - 1)) : 0.0;
 }
 
-static cJSON *mean_std_json(const double *x, size_t n, int *bad) {
-    double m, s;
-    mean_std(x, n, &m, &s);
-    cJSON *o = cJSON_CreateObject();
-    add_number(o, "mean", m, bad);
-    add_number(o, "std", s, bad);
-    return o;
-}
-
 static const char *mode_name(unsigned mode) {
     return mode == MFT_UNLOADING_ELASTIC ? "elastic" : "viscoelastic";
+}
+
+/* A cycle's two curves, copied for the mean curves over realizations. */
+typedef struct {
+    size_t n[2];    /* loading, unloading */
+    double *v[2][4]; /* delta, force, area, line per branch (contacts as double) */
+    double *contacts[2];
+    double *block;
+} kept_curves;
+
+static int keep_curves(kept_curves *kc, mft_curve loading, mft_curve unloading) {
+    const mft_curve cs[2] = {loading, unloading};
+    kc->block = malloc(5 * (loading.count + unloading.count) * sizeof(double));
+    if (kc->block == NULL) return 0;
+    double *p = kc->block;
+    for (int b = 0; b < 2; ++b) {
+        const size_t n = cs[b].count;
+        kc->n[b] = n;
+        const double *src[4] = {cs[b].delta_m, cs[b].force_N, cs[b].area_m2, cs[b].contact_line_m};
+        for (int q = 0; q < 4; ++q) {
+            kc->v[b][q] = p;
+            memcpy(p, src[q], n * sizeof(double));
+            p += n;
+        }
+        kc->contacts[b] = p;
+        for (size_t j = 0; j < n; ++j) p[j] = (double)cs[b].contacts[j];
+        p += n;
+    }
+    return 1;
+}
+
+/* y at x on a sampled branch (x monotone, either direction), linear between samples; 0 past
+ * the last sample of an unloading branch (no contact left), the end value past loading. */
+static double interpolate(const double *x, const double *y, size_t n, double xq, int unloading) {
+    const int descending = n > 1 && x[n - 1] < x[0];
+    for (size_t j = 0; j + 1 < n; ++j) {
+        const double x0 = x[j], x1 = x[j + 1];
+        const int inside = descending ? (xq <= x0 && xq >= x1) : (xq >= x0 && xq <= x1);
+        if (!inside) continue;
+        if (x1 == x0) return y[j + 1];
+        return y[j] + (y[j + 1] - y[j]) * (xq - x0) / (x1 - x0);
+    }
+    if (unloading && (descending ? xq < x[n - 1] : xq > x[n - 1])) return 0.0;
+    return (descending ? xq > x[0] : xq < x[0]) ? y[0] : y[n - 1];
+}
+
+/* curves/mean_F<i>_<mode>.csv: mean and std over realizations on a common abscissa — loading
+ * on [0, min Δ_max], unloading from min Δ_max down to the last release of any realization. */
+static mft_status write_mean_curves(const char *path, const kept_curves *kc, unsigned n_real,
+                                    size_t points, mft_error *err) {
+    double d_max = INFINITY, d_end = INFINITY;
+    for (unsigned k = 0; k < n_real; ++k) {
+        d_max = fmin(d_max, kc[k].v[0][0][kc[k].n[0] - 1]);
+        d_end = fmin(d_end, kc[k].v[1][0][kc[k].n[1] - 1]);
+    }
+    double *col = malloc(n_real * sizeof(double));
+    if (col == NULL) return mft__error_set(err, MFT_ERR_NOMEM, "run: out of memory");
+    mft__text t = {0};
+    mft__text_appendf(&t, "phase,delta_m,force_mean_N,force_std_N,area_mean_m2,area_std_m2,"
+                          "contact_line_mean_m,contact_line_std_m,contacts_mean,contacts_std\n");
+    for (int b = 0; b < 2; ++b) {
+        for (size_t j = 0; j < points; ++j) {
+            const double f = (double)j / (double)(points - 1);
+            const double x = b == 0 ? f * d_max : d_max - f * (d_max - d_end);
+            mft__text_appendf(&t, "%s,", b == 0 ? "loading" : "unloading");
+            append_double(&t, x);
+            for (int q = 1; q <= 4; ++q) {
+                for (unsigned k = 0; k < n_real; ++k)
+                    col[k] = interpolate(kc[k].v[b][0], q < 4 ? kc[k].v[b][q] : kc[k].contacts[b],
+                                         kc[k].n[b], x, b == 1);
+                double m, sd;
+                mean_std(col, n_real, &m, &sd);
+                mft__text_appendf(&t, ",");
+                append_double(&t, m);
+                mft__text_appendf(&t, ",");
+                append_double(&t, sd);
+            }
+            mft__text_appendf(&t, "\n");
+        }
+    }
+    free(col);
+    const mft_status st = t.failed ? mft__error_set(err, MFT_ERR_NOMEM, "run: out of memory")
+                                   : mft__write_file_atomic(path, t.data, t.length, err);
+    mft__text_free(&t);
+    return st;
+}
+
+static void add_run_json(cJSON *runs, const mft_scenario *sc, unsigned k,
+                         const unloading_spec *spec, const mft_loading_result *L,
+                         const mft_probe_result *probe, const mft_unloading_result *U,
+                         const cycle_scalars *cs, const char *curve_rel, int *bad) {
+    cJSON *run = cJSON_CreateObject();
+    cJSON_AddItemToArray(runs, run);
+    cJSON_AddNumberToObject(run, "realization", k);
+    cJSON_AddNumberToObject(run, "seed", (double)(sc->surface.seed + k));
+    add_number(run, "max_load_N", L->max_load_N, bad);
+    cJSON_AddStringToObject(run, "unloading", mode_name(spec->mode));
+    if (isfinite(spec->velocity_m_s))
+        add_number(run, "velocity_m_s", spec->velocity_m_s, bad);
+    else
+        cJSON_AddNullToObject(run, "velocity_m_s");
+    if (spec->mode == MFT_UNLOADING_VISCOELASTIC)
+        add_number(run, "beta", spec->beta, bad);
+    else
+        cJSON_AddNullToObject(run, "beta");
+    add_number(run, "delta_max_m", L->delta_max_m, bad);
+    cJSON_AddNumberToObject(run, "contacts_at_max", (double)L->contacts_at_max);
+    add_number(run, "area_at_max_m2", L->area_at_max_m2, bad);
+    add_number(run, "contact_line_at_max_m", L->contact_line_at_max_m, bad);
+    add_number(run, "pull_off_N", U->pull_off_N, bad);
+    add_number(run, "pull_off_over_jkr", cs->pull_off_over_jkr, bad);
+    add_number(run, "delta_at_pull_off_m", U->delta_at_pull_off_m, bad);
+    add_number(run, "delta_at_release_m", U->delta_at_release_m, bad);
+    add_number(run, "hysteresis_J", U->hysteresis_J, bad);
+    add_number(run, "hysteresis_over_eah", cs->hysteresis_over_eah, bad);
+    if (isfinite(cs->hysteresis_viscous_J)) {
+        add_number(run, "hysteresis_elastic_J", cs->hysteresis_elastic_J, bad);
+        add_number(run, "hysteresis_viscous_J", cs->hysteresis_viscous_J, bad);
+    } else {
+        cJSON_AddNullToObject(run, "hysteresis_elastic_J");
+        cJSON_AddNullToObject(run, "hysteresis_viscous_J");
+    }
+    if (probe != NULL) {
+        cJSON *p = cJSON_AddObjectToObject(run, "probe");
+        add_number(p, "load_N", probe->load_N, bad);
+        add_number(p, "delta_m", probe->delta_m, bad);
+        add_number(p, "area_m2", probe->area_m2, bad);
+        add_number(p, "contact_line_m", probe->contact_line_m, bad);
+        cJSON_AddNumberToObject(p, "contacts", (double)probe->contacts);
+        add_number(p, "smooth_area_m2", probe->smooth_area_m2, bad);
+        add_number(p, "smooth_contact_line_m", probe->smooth_contact_line_m, bad);
+    } else {
+        cJSON_AddNullToObject(run, "probe");
+    }
+    cJSON_AddStringToObject(run, "curve_csv", curve_rel);
 }
 
 mft_status mft_run_scenario(const mft_scenario *sc, const char *out_dir,
@@ -220,6 +370,7 @@ mft_status mft_run_scenario(const mft_scenario *sc, const char *out_dir,
     const size_t n_loads = sc->protocol.max_load_count;
     const unsigned n_real = sc->surface.realizations;
     const size_t total = mft_run_cycle_count(sc);
+    const int has_elastic = n_specs > 0 && specs[0].mode == MFT_UNLOADING_ELASTIC;
     MFT__RETURN_IF(total == 0, err, MFT_ERR_INVALID, "%s: the scenario asks for no cycle",
                    sc->source);
     for (size_t u = 0; u < n_specs; ++u)
@@ -236,29 +387,37 @@ mft_status mft_run_scenario(const mft_scenario *sc, const char *out_dir,
                            "%s: [output] probe_load = %g N exceeds [protocol] max_load = %g N "
                            "(the probe is read on the loading branch)",
                            sc->source, sc->output.probe_load_N, sc->protocol.max_load_N[i]);
-
-    char curves_dir[4200], path[4400];
-    snprintf(curves_dir, sizeof curves_dir, "%s/curves", out_dir);
-    MFT__TRY(mft__make_dirs(out_dir, err));
-    MFT__TRY(mft__make_dirs(curves_dir, err));
-
     mft_jkr_scales lens;
     MFT__RETURN_IF(mft_jkr_scales_compute(sc->indenter_radius_m, sc->material.reduced_modulus_Pa,
                                           sc->material.work_of_adhesion_J_m2,
                                           &lens) != MFT_OK,
                    err, MFT_ERR_RANGE, "%s: invalid material or radius", sc->source);
+    const double eah_lens = mft_jkr_eah_J(&lens);
+    /* the first surface is built before any folder is made: a bad surface leaves nothing */
+    mft_surface *surface = build_surface(sc, 0, err);
+    if (surface == NULL) return err ? err->status : MFT_ERR_INVALID;
 
-    mft_status status = MFT_OK;
+    char curves_dir[4200], surfaces_dir[4200], path[4400];
+    snprintf(curves_dir, sizeof curves_dir, "%s/curves", out_dir);
+    snprintf(surfaces_dir, sizeof surfaces_dir, "%s/surfaces", out_dir);
+    mft_status status = mft__make_dirs(out_dir, err);
+    if (status == MFT_OK) status = mft__make_dirs(curves_dir, err);
+    if (status == MFT_OK) status = mft__make_dirs(surfaces_dir, err);
+    if (status != MFT_OK) {
+        mft_surface_free(surface);
+        return status;
+    }
+
     int bad = 0;
     size_t done = 0;
-    /* per (unloading, load) the values over realizations */
-    double *pull_off = malloc(n_specs * n_loads * n_real * sizeof(double));
-    double *hysteresis = malloc(n_specs * n_loads * n_real * sizeof(double));
+    const size_t n_cycles = n_specs * n_loads * n_real;
+    cycle_scalars *scalars = calloc(n_cycles, sizeof *scalars); /* [(u, i), k] */
+    kept_curves *kept = calloc(n_cycles, sizeof *kept);
+    double *column = malloc(n_real * sizeof(double));
     cJSON *root = cJSON_CreateObject();
     cJSON *runs = cJSON_CreateArray();
-    mft_surface *surface = NULL;
     mft_contact *contact = NULL;
-    if (!pull_off || !hysteresis || !root || !runs) {
+    if (!scalars || !kept || !column || !root || !runs) {
         status = mft__error_set(err, MFT_ERR_NOMEM, "run: out of memory");
         goto done;
     }
@@ -266,15 +425,16 @@ mft_status mft_run_scenario(const mft_scenario *sc, const char *out_dir,
     cJSON_AddItemToObject(root, "scenario", scenario_json(sc));
     cJSON *ref = cJSON_AddObjectToObject(root, "reference");
     add_number(ref, "pull_off_jkr_N", lens.F0_N, &bad);
-    add_number(ref, "eah_smooth_J", mft_jkr_eah_J(&lens), &bad);
+    add_number(ref, "eah_smooth_J", eah_lens, &bad);
     cJSON_AddItemToObject(root, "runs", runs);
 
     for (unsigned k = 0; k < n_real; ++k) {
-        surface = build_surface(sc, k, err);
-        if (surface == NULL) {
+        if (surface == NULL && (surface = build_surface(sc, k, err)) == NULL) {
             status = err ? err->status : MFT_ERR_INVALID;
             goto done;
         }
+        snprintf(path, sizeof path, "%s/r%u.csv", surfaces_dir, k);
+        if ((status = mft_surface_write_csv(surface, path, err)) != MFT_OK) goto done;
         contact = mft_contact_create(surface, &sc->material, sc->indenter_radius_m,
                                      sc->output.curve_points, err);
         if (contact == NULL) {
@@ -290,67 +450,56 @@ mft_status mft_run_scenario(const mft_scenario *sc, const char *out_dir,
                 (status = mft_contact_probe(contact, sc->output.probe_load_N, &probe, err)) !=
                     MFT_OK)
                 goto done;
+            double elastic_H = NAN;
             for (size_t u = 0; u < n_specs; ++u) {
                 mft_unloading_result U;
                 if ((status = mft_contact_unload(contact, specs[u].mode, specs[u].beta,
                                                  opts.muller_tolerance, &U, err)) != MFT_OK)
                     goto done;
-                char name[128];
+                if (specs[u].mode == MFT_UNLOADING_ELASTIC) elastic_H = U.hysteresis_J;
+                char name[128], rel[160];
                 if (specs[u].mode == MFT_UNLOADING_ELASTIC)
                     snprintf(name, sizeof name, "r%u_F%zu_elastic.csv", k, i);
                 else
                     snprintf(name, sizeof name, "r%u_F%zu_visco%zu.csv", k, i,
-                             u - (size_t)((sc->protocol.unloading & MFT_UNLOADING_ELASTIC) != 0));
+                             u - (size_t)has_elastic);
                 snprintf(path, sizeof path, "%s/%s", curves_dir, name);
-                if ((status = write_curves(path, mft_contact_loading_curve(contact),
-                                           mft_contact_unloading_curve(contact), err)) != MFT_OK)
-                    goto done;
-
-                cJSON *run = cJSON_CreateObject();
-                cJSON_AddItemToArray(runs, run);
-                cJSON_AddNumberToObject(run, "realization", k);
-                cJSON_AddNumberToObject(run, "seed", (double)(sc->surface.seed + k));
-                add_number(run, "max_load_N", L.max_load_N, &bad);
-                cJSON_AddStringToObject(run, "unloading", mode_name(specs[u].mode));
-                if (isfinite(specs[u].velocity_m_s))
-                    add_number(run, "velocity_m_s", specs[u].velocity_m_s, &bad);
-                else
-                    cJSON_AddNullToObject(run, "velocity_m_s");
-                if (specs[u].mode == MFT_UNLOADING_VISCOELASTIC)
-                    add_number(run, "beta", specs[u].beta, &bad);
-                else
-                    cJSON_AddNullToObject(run, "beta");
-                add_number(run, "delta_max_m", L.delta_max_m, &bad);
-                cJSON_AddNumberToObject(run, "contacts_at_max", (double)L.contacts_at_max);
-                add_number(run, "area_at_max_m2", L.area_at_max_m2, &bad);
-                add_number(run, "contact_line_at_max_m", L.contact_line_at_max_m, &bad);
-                add_number(run, "pull_off_N", U.pull_off_N, &bad);
-                add_number(run, "delta_at_pull_off_m", U.delta_at_pull_off_m, &bad);
-                add_number(run, "delta_at_release_m", U.delta_at_release_m, &bad);
-                add_number(run, "hysteresis_J", U.hysteresis_J, &bad);
-                if (sc->output.has_probe_load) {
-                    cJSON *p = cJSON_AddObjectToObject(run, "probe");
-                    add_number(p, "load_N", probe.load_N, &bad);
-                    add_number(p, "delta_m", probe.delta_m, &bad);
-                    add_number(p, "area_m2", probe.area_m2, &bad);
-                    add_number(p, "contact_line_m", probe.contact_line_m, &bad);
-                    cJSON_AddNumberToObject(p, "contacts", (double)probe.contacts);
-                    add_number(p, "smooth_area_m2", probe.smooth_area_m2, &bad);
-                    add_number(p, "smooth_contact_line_m", probe.smooth_contact_line_m, &bad);
-                } else {
-                    cJSON_AddNullToObject(run, "probe");
-                }
-                char rel[160];
                 snprintf(rel, sizeof rel, "curves/%s", name);
-                cJSON_AddStringToObject(run, "curve_csv", rel);
+                const mft_curve lc = mft_contact_loading_curve(contact);
+                const mft_curve uc = mft_contact_unloading_curve(contact);
+                if ((status = write_curves(path, lc, uc, err)) != MFT_OK) goto done;
+
+                const size_t slot = (u * n_loads + i) * n_real + k;
+                const int split = specs[u].mode == MFT_UNLOADING_VISCOELASTIC && has_elastic;
+                cycle_scalars *cs = &scalars[slot];
+                *cs = (cycle_scalars){
+                    L.delta_max_m,
+                    (double)L.contacts_at_max,
+                    L.area_at_max_m2,
+                    L.contact_line_at_max_m,
+                    U.pull_off_N,
+                    U.pull_off_N / lens.F0_N,
+                    U.delta_at_pull_off_m,
+                    U.delta_at_release_m,
+                    U.hysteresis_J,
+                    U.hysteresis_J / eah_lens,
+                    split ? elastic_H : NAN,
+                    split ? U.hysteresis_J - elastic_H : NAN,
+                    sc->output.has_probe_load ? probe.area_m2 : NAN,
+                    sc->output.has_probe_load ? probe.contact_line_m : NAN,
+                    sc->output.has_probe_load ? (double)probe.contacts : NAN,
+                };
+                add_run_json(runs, sc, k, &specs[u], &L, sc->output.has_probe_load ? &probe : NULL,
+                             &U, cs, rel, &bad);
                 if (bad) {
                     status = mft__error_set(err, MFT_ERR_NUMERIC,
                                             "%s: non-finite result in run %s", sc->source, name);
                     goto done;
                 }
-                const size_t slot = (u * n_loads + i) * n_real + k;
-                pull_off[slot] = U.pull_off_N;
-                hysteresis[slot] = U.hysteresis_J;
+                if (n_real > 1 && !keep_curves(&kept[slot], lc, uc)) {
+                    status = mft__error_set(err, MFT_ERR_NOMEM, "run: out of memory for curves");
+                    goto done;
+                }
                 ++done;
                 if (opts.progress && opts.progress(done, total, opts.progress_user)) {
                     status = mft__error_set(err, MFT_ERR_INTERRUPTED,
@@ -382,10 +531,33 @@ mft_status mft_run_scenario(const mft_scenario *sc, const char *out_dir,
                 cJSON_AddNullToObject(s, "beta");
             cJSON_AddNumberToObject(s, "max_load_N", sc->protocol.max_load_N[i]);
             cJSON_AddNumberToObject(s, "realizations", n_real);
-            const size_t slot = (u * n_loads + i) * n_real;
-            cJSON_AddItemToObject(s, "pull_off_N", mean_std_json(pull_off + slot, n_real, &bad));
-            cJSON_AddItemToObject(s, "hysteresis_J",
-                                  mean_std_json(hysteresis + slot, n_real, &bad));
+            const cycle_scalars *group = &scalars[(u * n_loads + i) * n_real];
+            for (size_t q = 0; q < SCALAR_COUNT; ++q) {
+                if (!isfinite(scalar_of(&group[0], q))) continue; /* not defined here */
+                for (unsigned k = 0; k < n_real; ++k) column[k] = scalar_of(&group[k], q);
+                double m, sd;
+                mean_std(column, n_real, &m, &sd);
+                cJSON *o = cJSON_AddObjectToObject(s, SCALARS[q].name);
+                add_number(o, "mean", m, &bad);
+                add_number(o, "std", sd, &bad);
+            }
+            if (n_real > 1) {
+                char name[128];
+                if (specs[u].mode == MFT_UNLOADING_ELASTIC)
+                    snprintf(name, sizeof name, "mean_F%zu_elastic.csv", i);
+                else
+                    snprintf(name, sizeof name, "mean_F%zu_visco%zu.csv", i,
+                             u - (size_t)has_elastic);
+                snprintf(path, sizeof path, "%s/%s", curves_dir, name);
+                if ((status = write_mean_curves(path, &kept[(u * n_loads + i) * n_real], n_real,
+                                                sc->output.curve_points, err)) != MFT_OK)
+                    goto done;
+                char rel[160];
+                snprintf(rel, sizeof rel, "curves/%s", name);
+                cJSON_AddStringToObject(s, "mean_curve_csv", rel);
+            } else {
+                cJSON_AddNullToObject(s, "mean_curve_csv");
+            }
         }
     if (bad) {
         status = mft__error_set(err, MFT_ERR_NUMERIC, "%s: non-finite statistics", sc->source);
@@ -410,7 +582,9 @@ done:
     mft_contact_free(contact);
     mft_surface_free(surface);
     cJSON_Delete(root);
-    free(pull_off);
-    free(hysteresis);
+    for (size_t q = 0; kept && q < n_cycles; ++q) free(kept[q].block);
+    free(kept);
+    free(scalars);
+    free(column);
     return status;
 }

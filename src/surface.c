@@ -1,6 +1,43 @@
-/* src/surface.c: asperity lists as structures of arrays (MODEL.md section 4). */
+/* src/surface.c: asperity lists as structures of arrays, their generators and their CSV form
+ * (MODEL.md section 4; API and units in mft/surface.h).
+ *
+ * Generators (lattice, random) draw from GSL's mt19937 seeded with the caller's seed, in an
+ * order fixed here once and for all, so that a spec and a seed give the same asperities bit for
+ * bit:
+ *   1. for each cap in turn (row-major for the lattice, index order for random): its radius
+ *      R = R_min + (R_max − R_min) u (one gsl_rng_uniform; no draw when R_min == R_max), then
+ *      its height (no draw when σ = 0, else gsl_ran_gaussian_ziggurat draws until 0 < h <= 2R);
+ *   2. random only, for each cap in turn: x then y (two gsl_rng_uniform) until the cap's base
+ *      overlaps no cap placed before it.
+ * Radius before height, because the height's upper bound 2R (a cap cannot be taller than its
+ * sphere) depends on it: the height is then a Gaussian truncated to (0, 2R], and no pair has to
+ * be redrawn. All sizes are drawn before any position, so the placement never biases the
+ * height or radius distribution, and the cell grid is sized from the actual largest base.
+ * The ziggurat is used rather than the polar Box–Muller method (gsl_ran_gaussian, one log per
+ * pair) because most of its draws are table look-ups and products, exactly rounded in IEEE
+ * arithmetic; libm's exp and log enter only in its rare wedge and tail branches (a few per
+ * cent of draws). Everything else here is +, −, ×, ÷, sqrt, floor and round, so bit identity
+ * between machines rests only on their libm agreeing on those exp/log values.
+ *
+ * The cap base radius is b = sqrt(h (2R − h)) (= sqrt(2Rh − h²), written so that it cannot go
+ * negative by rounding when h = 2R). Random sequential addition rejects a position when the
+ * centre distance d of any earlier cap satisfies d² < (b_i + b_j)²; a uniform cell grid of cell
+ * size >= 2 b_max makes each test look at 3×3 cells only, O(N) on average.
+ *
+ * CSV files are read and written in the "C" numeric locale for the calling thread only
+ * (uselocale), like scenario files, so an application's setlocale() cannot change '.' to ','. */
+#include <errno.h>
+#include <locale.h>
 #include <math.h>
+#include <stdint.h>
+#include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <sys/types.h>
+
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
 
 #include "internal.h"
 #include "mft/surface.h"
@@ -10,10 +47,42 @@ struct mft_surface {
     double *x_m, *y_m, *height_m, *radius_m;
 };
 
+/* Largest number of asperities a generator or a file may produce (memory: 4 doubles each plus
+ * the generator's work arrays; 1e8 caps is already ~5 GB). */
+#define SURFACE_MAX_COUNT 1e8
+/* floor(side/s + LATTICE_COUNT_TOLERANCE): a side that is an exact multiple of the spacing,
+ * up to rounding of 1/sqrt(density), gives the full count (1 mm at 1e8 1/m^2: 10, not 9). */
+#define LATTICE_COUNT_TOLERANCE 1e-9
+/* Random sequential addition gives up on a cap after this many rejected positions in a row:
+ * at that point less than ~1e-4 of the pattern is still available to its centre, i.e. the
+ * pattern is close to jamming (≈ 0.547 area fraction for equal disks), and trying on would
+ * cost more than it can bring. */
+#define RSA_MAX_ATTEMPTS 10000
+/* Densest packing of equal disks in the plane, π/(2√3) (Thue): above it no placement exists. */
+#define HEX_PACKING_FRACTION 0.90689968211710892
+/* A Gaussian height is redrawn until 0 < h <= 2R; a spec whose acceptance probability (for
+ * R = R_min) is below HEIGHT_ACCEPT_MIN is refused up front, and HEIGHT_MAX_DRAWS bounds the
+ * redraws of one cap: with p >= 0.01 failing by chance has probability <= 0.99^1e4 ≈ 2e-44. */
+#define HEIGHT_ACCEPT_MIN 0.01
+#define HEIGHT_MAX_DRAWS 10000
+/* Relative margin of the grid's cell size over 2 b_max (many ulps, still negligible). */
+#define GRID_MARGIN 1e-9
+/* A grid cell holds no cap yet. */
+#define CELL_EMPTY SIZE_MAX
+/* Unit scales for messages. */
+#define UM_PER_M 1e6
+#define MM_PER_M 1e3
+
+/* ---- the object --------------------------------------------------------------------------- */
+
 mft_surface *mft_surface_create(size_t capacity) {
     mft_surface *s = calloc(1, sizeof *s);
     if (s == NULL) return NULL;
     const size_t cap = capacity ? capacity : 1;
+    if (cap > SIZE_MAX / sizeof(double)) {
+        free(s);
+        return NULL;
+    }
     s->x_m = malloc(cap * sizeof(double));
     s->y_m = malloc(cap * sizeof(double));
     s->height_m = malloc(cap * sizeof(double));
@@ -33,6 +102,30 @@ void mft_surface_free(mft_surface *s) {
     free(s->height_m);
     free(s->radius_m);
     free(s);
+}
+
+/* Grows one array to cap doubles; leaves it untouched on failure. */
+static int grow_array(double **a, size_t cap) {
+    double *p = realloc(*a, cap * sizeof **a);
+    if (p == NULL) return 0;
+    *a = p;
+    return 1;
+}
+
+/* Room for at least need asperities (doubling). On failure the capacity is unchanged (some
+ * arrays may already be longer, which is harmless). */
+static int surface_reserve(mft_surface *s, size_t need) {
+    if (need <= s->capacity) return 1;
+    size_t cap = s->capacity;
+    while (cap < need) {
+        if (cap > SIZE_MAX / 2 / sizeof(double)) return 0;
+        cap *= 2;
+    }
+    if (!grow_array(&s->x_m, cap) || !grow_array(&s->y_m, cap) ||
+        !grow_array(&s->height_m, cap) || !grow_array(&s->radius_m, cap))
+        return 0;
+    s->capacity = cap;
+    return 1;
 }
 
 mft_status mft_surface_add(mft_surface *s, double x_m, double y_m, double height_m,
@@ -81,4 +174,551 @@ const char *mft_surface_kind_name(mft_surface_kind kind) {
     case MFT_SURFACE_FILE: return "file";
     }
     return "unknown";
+}
+
+/* ---- generators ---------------------------------------------------------------------------- */
+
+/* Base radius of a cap of height h on a sphere of radius R (0 < h <= 2R). */
+static double base_radius(double height_m, double radius_m) {
+    return sqrt(height_m * (2.0 * radius_m - height_m));
+}
+
+/* Standard normal CDF, from libm's erfc (used only for the a-priori height check). */
+static double normal_cdf(double z) { return 0.5 * erfc(-z / sqrt(2.0)); }
+
+/* Checks the fields lattice and random use; messages name the parameter and its value. */
+static mft_status validate_generated(const mft_surface_spec *sp, mft_error *err) {
+    MFT__RETURN_IF(!mft__is_positive(sp->side_m), err, MFT_ERR_RANGE,
+                   "surface: side = %g m must be finite and > 0", sp->side_m);
+    MFT__RETURN_IF(!mft__is_positive(sp->density_m2), err, MFT_ERR_RANGE,
+                   "surface: density = %g 1/m^2 must be finite and > 0", sp->density_m2);
+    MFT__RETURN_IF(!isfinite(sp->height_mean_m), err, MFT_ERR_RANGE,
+                   "surface: height_mean = %g m must be finite", sp->height_mean_m);
+    MFT__RETURN_IF(!(isfinite(sp->height_sigma_m) && sp->height_sigma_m >= 0.0), err,
+                   MFT_ERR_RANGE, "surface: height_sigma = %g m must be finite and >= 0",
+                   sp->height_sigma_m);
+    MFT__RETURN_IF(!mft__is_positive(sp->radius_min_m), err, MFT_ERR_RANGE,
+                   "surface: radius_min = %g m must be finite and > 0", sp->radius_min_m);
+    MFT__RETURN_IF(!(isfinite(sp->radius_max_m) && sp->radius_max_m >= sp->radius_min_m), err,
+                   MFT_ERR_RANGE, "surface: radius_max = %g m must be finite and >= radius_min "
+                   "= %g m", sp->radius_max_m, sp->radius_min_m);
+    const double h = sp->height_mean_m, sigma = sp->height_sigma_m, r_min = sp->radius_min_m;
+    if (sigma == 0.0) {
+        MFT__RETURN_IF(!(h > 0.0), err, MFT_ERR_RANGE,
+                       "surface: height_mean = %g m must be > 0 when height_sigma = 0", h);
+        MFT__RETURN_IF(h > 2.0 * r_min, err, MFT_ERR_RANGE,
+                       "surface: height_mean = %g m is more than twice radius_min = %g m (a "
+                       "cap cannot be taller than its sphere)", h, r_min);
+    } else {
+        /* Probability that one Gaussian draw is in (0, 2 R_min]: the redraw loop's acceptance
+         * rate at worst. Refused when redrawing would be the rule rather than the exception. */
+        const double p = normal_cdf((2.0 * r_min - h) / sigma) - normal_cdf(-h / sigma);
+        MFT__RETURN_IF(!(p >= HEIGHT_ACCEPT_MIN), err, MFT_ERR_RANGE,
+                       "surface: heights Gaussian(height_mean = %g m, height_sigma = %g m) fall "
+                       "in (0, 2 radius_min = %g m] with probability %.3g only (< %g): a cap "
+                       "height must be > 0 and at most twice its radius", h, sigma,
+                       2.0 * r_min, p, HEIGHT_ACCEPT_MIN);
+    }
+    return MFT_OK;
+}
+
+/* Draw order step 1 for one cap: radius, then height (see the file's header). */
+static mft_status draw_cap(gsl_rng *rng, const mft_surface_spec *sp, double *height_m,
+                           double *radius_m, mft_error *err) {
+    double r = sp->radius_min_m;
+    if (sp->radius_max_m > sp->radius_min_m) {
+        r = sp->radius_min_m + (sp->radius_max_m - sp->radius_min_m) * gsl_rng_uniform(rng);
+        if (r > sp->radius_max_m) r = sp->radius_max_m; /* rounding of the difference */
+    }
+    *radius_m = r;
+    if (sp->height_sigma_m == 0.0) {
+        *height_m = sp->height_mean_m;
+        return MFT_OK;
+    }
+    for (int k = 0; k < HEIGHT_MAX_DRAWS; ++k) {
+        const double h = sp->height_mean_m + gsl_ran_gaussian_ziggurat(rng, sp->height_sigma_m);
+        if (h > 0.0 && h <= 2.0 * r) {
+            *height_m = h;
+            return MFT_OK;
+        }
+    }
+    return mft__error_set(err, MFT_ERR_NUMERIC,
+                          "surface: no height in (0, 2R = %g m] after %d Gaussian draws "
+                          "(height_mean = %g m, height_sigma = %g m)",
+                          2.0 * r, HEIGHT_MAX_DRAWS, sp->height_mean_m, sp->height_sigma_m);
+}
+
+/* The neighbours placed before cap (i, j), as (di, dj): left, lower-left, lower, lower-right. */
+static const int lattice_earlier[4][2] = {{-1, 0}, {-1, -1}, {0, -1}, {1, -1}};
+
+/* Square network, row-major (j = row along y, i = column along x). Each cap is checked,
+ * exactly, against the four neighbours placed before it (left, lower-left, lower, lower-right):
+ * the diagonals are needed too (a big cap between two small side neighbours can still reach
+ * the diagonal one), and once every adjacent pair is clear every base is smaller than the
+ * spacing s, so caps two or more cells apart (distance >= 2s) cannot touch. */
+static mft_surface *generate_lattice(const mft_surface_spec *sp, gsl_rng *rng,
+                                     mft_error *err) {
+    const double s = 1.0 / sqrt(sp->density_m2);
+    const double m_real = floor(sp->side_m / s + LATTICE_COUNT_TOLERANCE);
+    if (m_real < 1.0) {
+        mft__error_set(err, MFT_ERR_RANGE,
+                       "surface: lattice spacing 1/sqrt(density) = %g um (density = %g 1/m^2) "
+                       "is larger than side = %g mm: the pattern holds no full cell",
+                       s * UM_PER_M, sp->density_m2, sp->side_m * MM_PER_M);
+        return NULL;
+    }
+    if (m_real * m_real > SURFACE_MAX_COUNT) {
+        mft__error_set(err, MFT_ERR_RANGE,
+                       "surface: lattice of %.0f x %.0f caps (density = %g 1/m^2, side = %g mm) "
+                       "exceeds %g asperities", m_real, m_real, sp->density_m2,
+                       sp->side_m * MM_PER_M, SURFACE_MAX_COUNT);
+        return NULL;
+    }
+    const size_t m = (size_t)m_real;
+    mft_surface *surf = mft_surface_create(m * m);
+    double *base = malloc(m * m * sizeof *base);
+    if (surf == NULL || base == NULL) {
+        mft__error_set(err, MFT_ERR_NOMEM, "surface: out of memory for %zu lattice caps",
+                       m * m);
+        goto fail;
+    }
+    const double centre = 0.5 * (double)(m - 1);
+    for (size_t j = 0; j < m; ++j) {
+        for (size_t i = 0; i < m; ++i) {
+            const size_t k = j * m + i;
+            double h, r;
+            if (draw_cap(rng, sp, &h, &r, err) != MFT_OK) goto fail;
+            surf->x_m[k] = ((double)i - centre) * s;
+            surf->y_m[k] = ((double)j - centre) * s;
+            surf->height_m[k] = h;
+            surf->radius_m[k] = r;
+            base[k] = base_radius(h, r);
+            for (int q = 0; q < 4; ++q) {
+                const int di = lattice_earlier[q][0], dj = lattice_earlier[q][1];
+                if ((di < 0 && i == 0) || (dj < 0 && j == 0) || (di > 0 && i + 1 == m))
+                    continue;
+                const size_t in = di < 0 ? i - 1 : di > 0 ? i + 1 : i;
+                const size_t jn = dj < 0 ? j - 1 : j;
+                const size_t n = jn * m + in;
+                const double dx = surf->x_m[k] - surf->x_m[n], dy = surf->y_m[k] - surf->y_m[n];
+                const double reach = base[k] + base[n];
+                if (dx * dx + dy * dy < reach * reach) {
+                    mft__error_set(err, MFT_ERR_RANGE,
+                                   "surface: lattice caps overlap: cap (%zu, %zu) (radius %g um,"
+                                   " height %g um, base radius %g um) and cap (%zu, %zu) (base "
+                                   "radius %g um) need %g um between centres, they are %g um "
+                                   "apart (density = %g 1/m^2, spacing %g um)",
+                                   i, j, r * UM_PER_M, h * UM_PER_M, base[k] * UM_PER_M, in, jn,
+                                   base[n] * UM_PER_M, reach * UM_PER_M,
+                                   sqrt(dx * dx + dy * dy) * UM_PER_M, sp->density_m2,
+                                   s * UM_PER_M);
+                    goto fail;
+                }
+            }
+        }
+    }
+    surf->count = m * m;
+    free(base);
+    return surf;
+fail:
+    free(base);
+    mft_surface_free(surf);
+    return NULL;
+}
+
+/* Grid cell index (clamped) of a coordinate in [−side/2, side/2]. */
+static size_t cell_of(double coord_m, double half_side_m, double cell_m, size_t cells) {
+    const double t = floor((coord_m + half_side_m) / cell_m);
+    if (!(t > 0.0)) return 0;
+    if (t >= (double)cells) return cells - 1;
+    return (size_t)t;
+}
+
+/* Random sequential addition (draw order in the file's header). */
+static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, mft_error *err) {
+    const double side = sp->side_m, half = 0.5 * side;
+    const double n_real = round(sp->density_m2 * side * side);
+    if (!(n_real >= 1.0)) {
+        mft__error_set(err, MFT_ERR_RANGE,
+                       "surface: density = %g 1/m^2 on a %g mm pattern gives round(density x "
+                       "side^2) = 0 caps", sp->density_m2, side * MM_PER_M);
+        return NULL;
+    }
+    if (n_real > SURFACE_MAX_COUNT) {
+        mft__error_set(err, MFT_ERR_RANGE,
+                       "surface: density = %g 1/m^2 on a %g mm pattern gives %.0f caps, more "
+                       "than %g", sp->density_m2, side * MM_PER_M, n_real, SURFACE_MAX_COUNT);
+        return NULL;
+    }
+    const size_t n = (size_t)n_real;
+    mft_surface *surf = mft_surface_create(n);
+    double *base = malloc(n * sizeof *base);
+    size_t *next = malloc(n * sizeof *next);
+    size_t *head = NULL;
+    if (surf == NULL || base == NULL || next == NULL) goto nomem;
+
+    /* step 1: all sizes */
+    double b_min = HUGE_VAL, b_max = 0.0;
+    for (size_t k = 0; k < n; ++k) {
+        if (draw_cap(rng, sp, &surf->height_m[k], &surf->radius_m[k], err) != MFT_OK)
+            goto fail;
+        base[k] = base_radius(surf->height_m[k], surf->radius_m[k]);
+        if (base[k] < b_min) b_min = base[k];
+        if (base[k] > b_max) b_max = base[k];
+    }
+
+    /* Necessary condition: shrunk to b_min, the bases are equal disks packed in the square
+     * their centres span, enlarged by b_min on each side (caps may overhang the border). */
+    const double hull = side + 2.0 * b_min;
+    const double fraction = n_real * MFT__PI * b_min * b_min / (hull * hull);
+    if (fraction > HEX_PACKING_FRACTION) {
+        mft__error_set(err, MFT_ERR_RANGE,
+                       "surface: density %g 1/m^2 cannot be reached with non-overlapping caps "
+                       "of base radius at least %g um in a %g mm pattern: %zu caps would cover "
+                       "a packing fraction %.3g of it (with the overhang at the border), above "
+                       "the hexagonal packing limit %.3f",
+                       sp->density_m2, b_min * UM_PER_M, side * MM_PER_M, n, fraction,
+                       HEX_PACKING_FRACTION);
+        goto fail;
+    }
+
+    /* Cells of size side/g >= 2 b_max (with a margin, so that rounding in the cell size and
+     * in the cell index can never put two touching caps two cells apart), and no more cells
+     * than caps (tiny caps would otherwise ask for a huge, mostly empty grid; bigger cells
+     * stay correct). */
+    double g_real = floor(side / (2.0 * b_max * (1.0 + GRID_MARGIN))); /* +inf if b_max = 0 */
+    const double g_cap = ceil(sqrt(n_real));
+    if (!(g_real <= g_cap)) g_real = g_cap;
+    if (g_real < 1.0) g_real = 1.0;
+    const size_t g = (size_t)g_real;
+    const double cell = side / g_real;
+    head = malloc(g * g * sizeof *head);
+    if (head == NULL) goto nomem;
+    for (size_t c = 0; c < g * g; ++c) head[c] = CELL_EMPTY;
+
+    /* step 2: positions */
+    for (size_t k = 0; k < n; ++k) {
+        int attempts = 0;
+        for (;;) {
+            if (attempts == RSA_MAX_ATTEMPTS) {
+                mft__error_set(err, MFT_ERR_RANGE,
+                               "surface: density %g 1/m^2 cannot be reached with "
+                               "non-overlapping caps of base radius up to %g um in a %g mm "
+                               "pattern (placed %zu of %zu after %d attempts for the next)",
+                               sp->density_m2, b_max * UM_PER_M, side * MM_PER_M, k, n,
+                               RSA_MAX_ATTEMPTS);
+                goto fail;
+            }
+            ++attempts;
+            const double x = (gsl_rng_uniform(rng) - 0.5) * side;
+            const double y = (gsl_rng_uniform(rng) - 0.5) * side;
+            const size_t cx = cell_of(x, half, cell, g), cy = cell_of(y, half, cell, g);
+            int clear = 1;
+            for (size_t jy = cy > 0 ? cy - 1 : 0; clear && jy <= cy + 1 && jy < g; ++jy) {
+                for (size_t ix = cx > 0 ? cx - 1 : 0; clear && ix <= cx + 1 && ix < g; ++ix) {
+                    for (size_t q = head[jy * g + ix]; q != CELL_EMPTY; q = next[q]) {
+                        const double dx = x - surf->x_m[q], dy = y - surf->y_m[q];
+                        const double reach = base[k] + base[q];
+                        if (dx * dx + dy * dy < reach * reach) {
+                            clear = 0;
+                            break;
+                        }
+                    }
+                }
+            }
+            if (!clear) continue;
+            surf->x_m[k] = x;
+            surf->y_m[k] = y;
+            const size_t c = cy * g + cx;
+            next[k] = head[c];
+            head[c] = k;
+            break;
+        }
+    }
+    surf->count = n;
+    free(head);
+    free(next);
+    free(base);
+    return surf;
+nomem:
+    mft__error_set(err, MFT_ERR_NOMEM, "surface: out of memory for %zu random caps", n);
+fail:
+    free(head);
+    free(next);
+    free(base);
+    mft_surface_free(surf);
+    return NULL;
+}
+
+mft_surface *mft_surface_generate(const mft_surface_spec *spec, double lens_radius_m,
+                                  unsigned long seed, mft_error *err) {
+    if (spec == NULL) {
+        mft__error_set(err, MFT_ERR_INVALID, "surface: NULL spec");
+        return NULL;
+    }
+    mft_surface *surf = NULL;
+    switch (spec->kind) {
+    case MFT_SURFACE_SMOOTH:
+        if (!mft__is_positive(lens_radius_m)) {
+            mft__error_set(err, MFT_ERR_RANGE,
+                           "surface: lens radius = %g m must be finite and > 0", lens_radius_m);
+            return NULL;
+        }
+        surf = mft_surface_create_smooth(lens_radius_m, err);
+        break;
+    case MFT_SURFACE_FILE:
+        if (spec->file == NULL || spec->file[0] == '\0') {
+            mft__error_set(err, MFT_ERR_INVALID, "surface: kind = file needs a file name");
+            return NULL;
+        }
+        return mft_surface_read_csv(spec->file, err);
+    case MFT_SURFACE_LATTICE:
+    case MFT_SURFACE_RANDOM: {
+        if (validate_generated(spec, err) != MFT_OK) return NULL;
+        gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+        if (rng == NULL) {
+            mft__error_set(err, MFT_ERR_NOMEM, "surface: out of memory for the generator");
+            return NULL;
+        }
+        gsl_rng_set(rng, seed);
+        surf = spec->kind == MFT_SURFACE_LATTICE ? generate_lattice(spec, rng, err)
+                                                 : generate_random(spec, rng, err);
+        gsl_rng_free(rng);
+        break;
+    }
+    default:
+        mft__error_set(err, MFT_ERR_INVALID, "surface: unknown kind %d", (int)spec->kind);
+        return NULL;
+    }
+    if (surf != NULL) mft__error_clear(err);
+    return surf;
+}
+
+/* ---- CSV ----------------------------------------------------------------------------------- */
+
+#define CSV_FIELDS 4
+#define CSV_HEADER "x_m,y_m,height_m,radius_m"
+static const char *const csv_names[CSV_FIELDS] = {"x_m", "y_m", "height_m", "radius_m"};
+/* First guess of the row count of a file (grown by doubling). */
+#define CSV_INITIAL_CAPACITY 1024
+/* At most this many characters of a bad field are quoted in a message. */
+#define CSV_QUOTE_MAX 64
+/* A UTF-8 byte-order mark, as spreadsheet programs write at the start of a CSV. */
+#define UTF8_BOM "\xEF\xBB\xBF"
+
+static int is_blank_char(char c) { return c == ' ' || c == '\t'; }
+
+/* Trims spaces and tabs around [*a, *b). */
+static void trim(const char **a, const char **b) {
+    while (*a < *b && is_blank_char(**a)) ++*a;
+    while (*b > *a && is_blank_char((*b)[-1])) --*b;
+}
+
+/* How much of a field a message quotes, and the ellipsis after it. */
+static int quote_len(size_t len) { return (int)(len > CSV_QUOTE_MAX ? CSV_QUOTE_MAX : len); }
+static const char *quote_more(size_t len) { return len > CSV_QUOTE_MAX ? "..." : ""; }
+
+static size_t count_fields(const char *line, size_t len) {
+    size_t n = 1;
+    for (size_t k = 0; k < len; ++k)
+        if (line[k] == ',') ++n;
+    return n;
+}
+
+static mft_status csv_check_header(const char *path, const char *line, size_t len,
+                                   mft_error *err) {
+    int ok = count_fields(line, len) == CSV_FIELDS;
+    const char *p = line, *const end = line + len;
+    for (int f = 0; ok && f < CSV_FIELDS; ++f) {
+        const char *comma = memchr(p, ',', (size_t)(end - p));
+        const char *a = p, *b = comma ? comma : end;
+        trim(&a, &b);
+        ok = (size_t)(b - a) == strlen(csv_names[f]) &&
+             memcmp(a, csv_names[f], (size_t)(b - a)) == 0;
+        p = comma ? comma + 1 : end;
+    }
+    MFT__RETURN_IF(!ok, err, MFT_ERR_PARSE,
+                   "%s:1: header '%.*s%s' must be '" CSV_HEADER "' (spaces around names "
+                   "allowed)", path, quote_len(len), line, quote_more(len));
+    return MFT_OK;
+}
+
+/* Parses one data row (line is NUL-terminated at len and writable) and appends it. */
+static mft_status csv_parse_row(const char *path, size_t lineno, char *line, size_t len,
+                                mft_surface *s, mft_error *err) {
+    const size_t fields = count_fields(line, len);
+    MFT__RETURN_IF(fields != CSV_FIELDS, err, MFT_ERR_PARSE,
+                   "%s:%zu: %zu fields, expected %d (" CSV_HEADER ")", path, lineno, fields,
+                   CSV_FIELDS);
+    double v[CSV_FIELDS];
+    char *p = line, *const end = line + len;
+    for (int f = 0; f < CSV_FIELDS; ++f) {
+        char *comma = memchr(p, ',', (size_t)(end - p));
+        char *field_end = comma ? comma : end;
+        const char *a = p, *b = field_end;
+        trim(&a, &b);
+        const size_t flen = (size_t)(b - a);
+        MFT__RETURN_IF(flen == 0, err, MFT_ERR_PARSE, "%s:%zu: field %d (%s) is empty", path,
+                       lineno, f + 1, csv_names[f]);
+        /* strtod needs the field alone: cut the line after it for the call */
+        char *cut = line + (b - line);
+        const char saved = *cut;
+        *cut = '\0';
+        char *stop = NULL;
+        errno = 0;
+        const double x = strtod(a, &stop);
+        const int range_error = errno == ERANGE;
+        *cut = saved;
+        MFT__RETURN_IF(stop != b, err, MFT_ERR_PARSE,
+                       "%s:%zu: field %d (%s) = '%.*s%s' is not a number", path, lineno, f + 1,
+                       csv_names[f], quote_len(flen), a, quote_more(flen));
+        /* ERANGE with a finite result is an underflow to a subnormal or zero: kept, so that
+         * every double written with %.17g reads back as itself. */
+        MFT__RETURN_IF(!isfinite(x) && range_error, err, MFT_ERR_RANGE,
+                       "%s:%zu: field %d (%s) = '%.*s%s' is out of range (overflows a double)",
+                       path, lineno, f + 1, csv_names[f], quote_len(flen), a, quote_more(flen));
+        MFT__RETURN_IF(!isfinite(x), err, MFT_ERR_RANGE,
+                       "%s:%zu: field %d (%s) = '%.*s%s' is not finite", path, lineno, f + 1,
+                       csv_names[f], quote_len(flen), a, quote_more(flen));
+        v[f] = x;
+        p = comma ? comma + 1 : end;
+    }
+    MFT__RETURN_IF(!(v[2] > 0.0), err, MFT_ERR_RANGE,
+                   "%s:%zu: field 3 (height_m) = %g must be > 0", path, lineno, v[2]);
+    MFT__RETURN_IF(!(v[3] > 0.0), err, MFT_ERR_RANGE,
+                   "%s:%zu: field 4 (radius_m) = %g must be > 0", path, lineno, v[3]);
+    MFT__RETURN_IF(v[2] > 2.0 * v[3], err, MFT_ERR_RANGE,
+                   "%s:%zu: field 3 (height_m) = %g is more than twice field 4 (radius_m) = %g "
+                   "(a cap cannot be taller than its sphere)", path, lineno, v[2], v[3]);
+    MFT__RETURN_IF((double)s->count >= SURFACE_MAX_COUNT, err, MFT_ERR_RANGE,
+                   "%s:%zu: more than %g asperities", path, lineno, SURFACE_MAX_COUNT);
+    MFT__RETURN_IF(!surface_reserve(s, s->count + 1), err, MFT_ERR_NOMEM,
+                   "%s:%zu: out of memory for %zu asperities", path, lineno, s->count + 1);
+    return mft_surface_add(s, v[0], v[1], v[2], v[3], err);
+}
+
+/* Reads every line of f into s. */
+static mft_status csv_read_stream(FILE *f, const char *path, mft_surface *s, mft_error *err) {
+    char *line = NULL;
+    size_t line_cap = 0, lineno = 0, first_blank = 0;
+    mft_status st = MFT_OK;
+    for (;;) {
+        errno = 0;
+        const ssize_t got = getline(&line, &line_cap, f);
+        if (got < 0) {
+            const int e = errno;
+            if (!feof(f) || ferror(f))
+                st = mft__error_set(err, e == ENOMEM ? MFT_ERR_NOMEM : MFT_ERR_IO,
+                                    "%s:%zu: cannot read: %s", path, lineno + 1,
+                                    strerror(e ? e : EIO));
+            break;
+        }
+        ++lineno;
+        size_t len = (size_t)got;
+        if (memchr(line, '\0', len) != NULL) {
+            st = mft__error_set(err, MFT_ERR_PARSE, "%s:%zu: NUL byte in the line (not a text "
+                                "CSV)", path, lineno);
+            break;
+        }
+        if (len > 0 && line[len - 1] == '\n') line[--len] = '\0';
+        if (len > 0 && line[len - 1] == '\r') line[--len] = '\0';
+        char *text = line;
+        if (lineno == 1) {
+            if (len >= 3 && memcmp(text, UTF8_BOM, 3) == 0) {
+                text += 3;
+                len -= 3;
+            }
+            st = csv_check_header(path, text, len, err);
+            if (st != MFT_OK) break;
+            continue;
+        }
+        const char *a = text, *b = text + len;
+        trim(&a, &b);
+        if (a == b) {
+            if (first_blank == 0) first_blank = lineno;
+            continue;
+        }
+        if (first_blank != 0) {
+            st = mft__error_set(err, MFT_ERR_PARSE,
+                                "%s:%zu: blank line inside the data (line %zu has a row after "
+                                "it); only trailing blank lines are allowed",
+                                path, first_blank, lineno);
+            break;
+        }
+        st = csv_parse_row(path, lineno, text, len, s, err);
+        if (st != MFT_OK) break;
+    }
+    free(line);
+    if (st != MFT_OK) return st;
+    MFT__RETURN_IF(lineno == 0, err, MFT_ERR_PARSE,
+                   "%s: empty file, expected the header '" CSV_HEADER "' and asperity rows",
+                   path);
+    MFT__RETURN_IF(s->count == 0, err, MFT_ERR_PARSE,
+                   "%s: no asperity after the header (expected rows of " CSV_HEADER ")", path);
+    return MFT_OK;
+}
+
+mft_surface *mft_surface_read_csv(const char *path, mft_error *err) {
+    if (path == NULL || path[0] == '\0') {
+        mft__error_set(err, MFT_ERR_INVALID, "surface: no CSV file name given");
+        return NULL;
+    }
+    FILE *f = fopen(path, "r");
+    if (f == NULL) {
+        mft__error_set(err, MFT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
+        return NULL;
+    }
+    /* fopen succeeds on a directory on Linux; say so rather than "cannot read" later */
+    struct stat st;
+    if (fstat(fileno(f), &st) == 0 && S_ISDIR(st.st_mode)) {
+        fclose(f);
+        mft__error_set(err, MFT_ERR_IO, "%s: cannot read: %s", path, strerror(EISDIR));
+        return NULL;
+    }
+    mft_surface *s = mft_surface_create(CSV_INITIAL_CAPACITY);
+    locale_t c_locale = newlocale(LC_ALL_MASK, "C", (locale_t)0);
+    if (s == NULL || c_locale == (locale_t)0) {
+        if (c_locale != (locale_t)0) freelocale(c_locale);
+        mft_surface_free(s);
+        fclose(f);
+        mft__error_set(err, MFT_ERR_NOMEM, "%s: out of memory", path);
+        return NULL;
+    }
+    const locale_t previous = uselocale(c_locale);
+    const mft_status status = csv_read_stream(f, path, s, err);
+    uselocale(previous);
+    freelocale(c_locale);
+    fclose(f); /* read-only: nothing to lose at close */
+    if (status != MFT_OK) {
+        mft_surface_free(s);
+        return NULL;
+    }
+    mft__error_clear(err);
+    return s;
+}
+
+mft_status mft_surface_write_csv(const mft_surface *s, const char *path, mft_error *err) {
+    MFT__RETURN_IF(s == NULL, err, MFT_ERR_INVALID, "surface: NULL surface to write");
+    MFT__RETURN_IF(path == NULL || path[0] == '\0', err, MFT_ERR_INVALID,
+                   "surface: no CSV file name given");
+    locale_t c_locale = newlocale(LC_ALL_MASK, "C", (locale_t)0);
+    MFT__RETURN_IF(c_locale == (locale_t)0, err, MFT_ERR_NOMEM,
+                   "%s: cannot create the C locale", path);
+    const locale_t previous = uselocale(c_locale);
+    mft__text t = {0};
+    mft__text_appendf(&t, "%s\n", CSV_HEADER);
+    for (size_t k = 0; k < s->count && !t.failed; ++k)
+        mft__text_appendf(&t, "%.17g,%.17g,%.17g,%.17g\n", s->x_m[k], s->y_m[k],
+                          s->height_m[k], s->radius_m[k]);
+    uselocale(previous);
+    freelocale(c_locale);
+    mft_status status;
+    if (t.failed)
+        status = mft__error_set(err, MFT_ERR_NOMEM, "%s: out of memory formatting %zu "
+                                "asperities", path, s->count);
+    else
+        status = mft__write_file_atomic(path, t.data, t.length, err);
+    mft__text_free(&t);
+    if (status == MFT_OK) mft__error_clear(err);
+    return status;
 }

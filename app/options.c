@@ -1,0 +1,68 @@
+/* app/options.c: the options shared by the commands that read a scenario. */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+
+int cli_parse_scenario_args(int argc, char **argv, const char *command, cli_scenario_args *out,
+                            void (*usage)(FILE *)) {
+    const int allow_realization = out->allow_realization;
+    memset(out, 0, sizeof *out);
+    out->allow_realization = allow_realization;
+    for (int i = 1; i < argc; ++i) {
+        const char *a = argv[i];
+        if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
+            usage(stdout);
+            return CLI_HELP;
+        } else if (strcmp(a, "-o") == 0 || strcmp(a, "--output") == 0) {
+            if (++i >= argc) {
+                cli_error("%s: %s needs a path", command, a);
+                return EXIT_USAGE;
+            }
+            out->output = argv[i];
+        } else if (strcmp(a, "--set") == 0 || strncmp(a, "--set=", 6) == 0) {
+            const char *value = a[5] == '=' ? a + 6 : (++i < argc ? argv[i] : NULL);
+            if (value == NULL) {
+                cli_error("%s: --set needs SECTION.KEY=VALUE", command);
+                return EXIT_USAGE;
+            }
+            if (out->override_count >= CLI_MAX_OVERRIDES) {
+                cli_error("%s: more than %d --set options", command, CLI_MAX_OVERRIDES);
+                return EXIT_USAGE;
+            }
+            out->overrides[out->override_count++] = value;
+        } else if (strcmp(a, "-q") == 0 || strcmp(a, "--quiet") == 0) {
+            out->quiet = 1;
+        } else if (strcmp(a, "--realization") == 0 && out->allow_realization) {
+            if (++i >= argc || cli_parse_unsigned(argv[i], &out->realization) != 0) {
+                cli_error("%s: --realization needs a non-negative integer", command);
+                return EXIT_USAGE;
+            }
+        } else if (a[0] == '-' && a[1] != '\0') {
+            cli_error("%s: unknown option '%s' (try 'mft %s --help')", command, a, command);
+            return EXIT_USAGE;
+        } else if (out->scenario == NULL) {
+            out->scenario = a;
+        } else {
+            cli_error("%s: unexpected argument '%s' (one scenario at a time)", command, a);
+            return EXIT_USAGE;
+        }
+    }
+    if (out->scenario == NULL) {
+        cli_error("%s: no scenario file (try 'mft %s --help')", command, command);
+        return EXIT_USAGE;
+    }
+    return EXIT_OK;
+}
+
+int cli_parse_unsigned(const char *text, unsigned *out) {
+    unsigned long v = 0;
+    if (text[0] == '\0') return -1;
+    for (const char *p = text; *p; ++p) {
+        if (*p < '0' || *p > '9') return -1;
+        v = v * 10 + (unsigned long)(*p - '0');
+        if (v > 1000000000ul) return -1;
+    }
+    *out = (unsigned)v;
+    return 0;
+}
