@@ -255,19 +255,26 @@ static int keep_curves(kept_curves *kc, mft_curve loading, mft_curve unloading) 
     return 1;
 }
 
-/* y at x on a sampled branch (x monotone, either direction), linear between samples; 0 past
- * the last sample of an unloading branch (no contact left), the end value past loading. */
-static double interpolate(const double *x, const double *y, size_t n, double xq, int unloading) {
-    const int descending = n > 1 && x[n - 1] < x[0];
-    for (size_t j = 0; j + 1 < n; ++j) {
-        const double x0 = x[j], x1 = x[j + 1];
-        const int inside = descending ? (xq <= x0 && xq >= x1) : (xq >= x0 && xq <= x1);
-        if (!inside) continue;
-        if (x1 == x0) return y[j + 1];
-        return y[j] + (y[j + 1] - y[j]) * (xq - x0) / (x1 - x0);
+/* Resamples a branch (x monotone, either direction) at monotone abscissae xq, linearly between
+ * samples, with a cursor since both run the same way; past the last sample of an unloading
+ * branch there is no contact left (0), elsewhere the nearest end value is kept. */
+static void resample(const double *x, const double *y, size_t n, const double *xq, size_t m,
+                     int unloading, double *out) {
+    const int desc = n > 1 && x[n - 1] < x[0];
+    size_t j = 0;
+    for (size_t q = 0; q < m; ++q) {
+        const double v = xq[q];
+        /* advance while v lies beyond segment [j, j+1] in the branch's direction */
+        while (j + 1 < n && (desc ? v < x[j + 1] : v > x[j + 1])) ++j;
+        if (j + 1 >= n) {
+            out[q] = unloading && (desc ? v < x[n - 1] : v > x[n - 1]) ? 0.0 : y[n - 1];
+        } else if (desc ? v > x[j] : v < x[j]) {
+            out[q] = y[j]; /* before the first sample */
+        } else {
+            const double x0 = x[j], x1 = x[j + 1];
+            out[q] = x1 == x0 ? y[j + 1] : y[j] + (y[j + 1] - y[j]) * (v - x0) / (x1 - x0);
+        }
     }
-    if (unloading && (descending ? xq < x[n - 1] : xq > x[n - 1])) return 0.0;
-    return (descending ? xq > x[0] : xq < x[0]) ? y[0] : y[n - 1];
 }
 
 /* curves/mean_F<i>_<mode>.csv: mean and std over realizations on a common abscissa — loading
@@ -279,21 +286,34 @@ static mft_status write_mean_curves(const char *path, const kept_curves *kc, uns
         d_max = fmin(d_max, kc[k].v[0][0][kc[k].n[0] - 1]);
         d_end = fmin(d_end, kc[k].v[1][0][kc[k].n[1] - 1]);
     }
+    /* grid, then per quantity and realization the resampled values */
+    double *grid = malloc(points * sizeof(double));
+    double *vals = malloc((size_t)n_real * 4 * points * sizeof(double));
     double *col = malloc(n_real * sizeof(double));
-    if (col == NULL) return mft__error_set(err, MFT_ERR_NOMEM, "run: out of memory");
+    if (grid == NULL || vals == NULL || col == NULL) {
+        free(grid);
+        free(vals);
+        free(col);
+        return mft__error_set(err, MFT_ERR_NOMEM, "run: out of memory");
+    }
     mft__text t = {0};
     mft__text_appendf(&t, "phase,delta_m,force_mean_N,force_std_N,area_mean_m2,area_std_m2,"
                           "contact_line_mean_m,contact_line_std_m,contacts_mean,contacts_std\n");
     for (int b = 0; b < 2; ++b) {
         for (size_t j = 0; j < points; ++j) {
             const double f = (double)j / (double)(points - 1);
-            const double x = b == 0 ? f * d_max : d_max - f * (d_max - d_end);
+            grid[j] = b == 0 ? f * d_max : d_max - f * (d_max - d_end);
+        }
+        for (unsigned k = 0; k < n_real; ++k)
+            for (int q = 0; q < 4; ++q)
+                resample(kc[k].v[b][0], q < 3 ? kc[k].v[b][q + 1] : kc[k].contacts[b], kc[k].n[b],
+                         grid, points, b == 1, vals + ((size_t)k * 4 + (size_t)q) * points);
+        for (size_t j = 0; j < points; ++j) {
             mft__text_appendf(&t, "%s,", b == 0 ? "loading" : "unloading");
-            append_double(&t, x);
-            for (int q = 1; q <= 4; ++q) {
+            append_double(&t, grid[j]);
+            for (int q = 0; q < 4; ++q) {
                 for (unsigned k = 0; k < n_real; ++k)
-                    col[k] = interpolate(kc[k].v[b][0], q < 4 ? kc[k].v[b][q] : kc[k].contacts[b],
-                                         kc[k].n[b], x, b == 1);
+                    col[k] = vals[((size_t)k * 4 + (size_t)q) * points + j];
                 double m, sd;
                 mean_std(col, n_real, &m, &sd);
                 mft__text_appendf(&t, ",");
@@ -304,6 +324,8 @@ static mft_status write_mean_curves(const char *path, const kept_curves *kc, uns
             mft__text_appendf(&t, "\n");
         }
     }
+    free(grid);
+    free(vals);
     free(col);
     const mft_status st = t.failed ? mft__error_set(err, MFT_ERR_NOMEM, "run: out of memory")
                                    : mft__write_file_atomic(path, t.data, t.length, err);

@@ -31,11 +31,11 @@ static int teardown(void **state) {
     return system(cmd) == 0 ? 0 : -1;
 }
 
-/* Runs `mft ARGS` with stdout and stderr captured into files; returns the exit status. */
-static int run_mft(const char *args, char *out, size_t out_size) {
+/* Runs `ENV mft ARGS` with stdout and stderr captured into files; returns the exit status. */
+static int run_mft_env(const char *env, const char *args, char *out, size_t out_size) {
     char cmd[4096];
-    snprintf(cmd, sizeof cmd, "cd '%s' && '%s' %s >'%s/stdout' 2>'%s/stderr' </dev/null",
-             MFT_SOURCE_DIR, MFT_CLI, args, tmp_dir, tmp_dir);
+    snprintf(cmd, sizeof cmd, "cd '%s' && %s '%s' %s >'%s/stdout' 2>'%s/stderr' </dev/null",
+             MFT_SOURCE_DIR, env, MFT_CLI, args, tmp_dir, tmp_dir);
     const int st = system(cmd);
     if (out) {
         char path[512];
@@ -51,6 +51,10 @@ static int run_mft(const char *args, char *out, size_t out_size) {
         if (f) fclose(f);
     }
     return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+}
+
+static int run_mft(const char *args, char *out, size_t out_size) {
+    return run_mft_env("", args, out, out_size);
 }
 
 static char *read_file(const char *path) {
@@ -213,12 +217,103 @@ static void test_bad_scenario(void **state) {
     assert_non_null(strstr(out, "missing.ini"));
 }
 
+/* A rough scenario (sigma5, shrunk for speed): surfaces, statistics over realizations, the
+ * elastic/viscous split, mean curves; and byte-identical outputs for 1 and 2 threads. */
+static void test_run_rough_scenario(void **state) {
+    (void)state;
+    char args[2048], out[8192], path[1024];
+    const char *shrink = "--set surface.side='5 mm' --set surface.realizations=3 -q";
+    snprintf(args, sizeof args, "run examples/paper/sigma5.ini %s -o '%s/t1'", shrink, tmp_dir);
+    assert_int_equal(run_mft_env("OMP_NUM_THREADS=1", args, out, sizeof out), 0);
+    snprintf(args, sizeof args, "run examples/paper/sigma5.ini %s -o '%s/t2'", shrink, tmp_dir);
+    assert_int_equal(run_mft_env("OMP_NUM_THREADS=2", args, out, sizeof out), 0);
+    snprintf(args, sizeof args, "diff -r '%s/t1' '%s/t2' >/dev/null", tmp_dir, tmp_dir);
+    assert_int_equal(system(args), 0);
+
+    snprintf(path, sizeof path, "%s/t1/summary.json", tmp_dir);
+    char *text = read_file(path);
+    cJSON *root = cJSON_Parse(text);
+    free(text);
+    assert_non_null(root);
+    assert_int_equal(cJSON_GetArraySize(cJSON_GetObjectItem(root, "runs")), 12);
+    const cJSON *run;
+    cJSON_ArrayForEach(run, cJSON_GetObjectItem(root, "runs")) {
+        const int visco = strcmp(cJSON_GetObjectItem(run, "unloading")->valuestring, "viscoelastic") == 0;
+        const cJSON *hv = cJSON_GetObjectItem(run, "hysteresis_viscous_J");
+        if (visco) {
+            assert_true(fabs(num(run, "hysteresis_J") - num(run, "hysteresis_elastic_J") -
+                             num(run, "hysteresis_viscous_J")) < 1e-12 * num(run, "hysteresis_J"));
+            assert_true(num(run, "hysteresis_viscous_J") > num(run, "hysteresis_elastic_J"));
+        } else {
+            assert_true(cJSON_IsNull(hv));
+        }
+        assert_true(num(run, "contacts_at_max") > 5);
+    }
+    const cJSON *st;
+    int count = 0;
+    cJSON_ArrayForEach(st, cJSON_GetObjectItem(root, "statistics")) {
+        ++count;
+        assert_int_equal((int)num(st, "realizations"), 3);
+        assert_true(num(cJSON_GetObjectItem(st, "pull_off_N"), "std") > 0.0);
+        assert_true(num(cJSON_GetObjectItem(st, "area_at_max_m2"), "std") > 0.0);
+        snprintf(path, sizeof path, "%s/t1/%s", tmp_dir,
+                 cJSON_GetObjectItem(st, "mean_curve_csv")->valuestring);
+        char *csv = read_file(path);
+        assert_non_null(csv);
+        assert_non_null(strstr(csv, "phase,delta_m,force_mean_N,force_std_N,"));
+        free(csv);
+    }
+    assert_int_equal(count, 4);
+    cJSON_Delete(root);
+    for (int k = 0; k < 3; ++k) {
+        snprintf(path, sizeof path, "%s/t1/surfaces/r%d.csv", tmp_dir, k);
+        assert_true(exists(path));
+    }
+    /* mft surface writes the same file as the run did */
+    snprintf(args, sizeof args, "surface examples/paper/sigma5.ini %s --realization 2 -o '%s/s2.csv'",
+             shrink, tmp_dir);
+    assert_int_equal(run_mft(args, out, sizeof out), 0);
+    snprintf(args, sizeof args, "cmp -s '%s/s2.csv' '%s/t1/surfaces/r2.csv'", tmp_dir, tmp_dir);
+    assert_int_equal(system(args), 0);
+    /* and a run on that file as [surface] kind = file gives realization 2's results */
+    snprintf(args, sizeof args,
+             "run examples/paper/sigma5.ini -q --set surface.kind=file --set surface.file='%s/s2.csv' "
+             "--set surface.realizations=1 -o '%s/f'", tmp_dir, tmp_dir);
+    assert_int_equal(run_mft(args, out, sizeof out), 0);
+    snprintf(path, sizeof path, "%s/f/summary.json", tmp_dir);
+    text = read_file(path);
+    cJSON *from_file = cJSON_Parse(text);
+    free(text);
+    snprintf(path, sizeof path, "%s/t1/summary.json", tmp_dir);
+    text = read_file(path);
+    root = cJSON_Parse(text);
+    free(text);
+    int compared = 0;
+    const cJSON *r2;
+    cJSON_ArrayForEach(r2, cJSON_GetObjectItem(root, "runs")) {
+        if ((int)num(r2, "realization") != 2) continue;
+        const cJSON *rf;
+        cJSON_ArrayForEach(rf, cJSON_GetObjectItem(from_file, "runs")) {
+            if (strcmp(cJSON_GetObjectItem(rf, "curve_csv")->valuestring + 10,
+                       cJSON_GetObjectItem(r2, "curve_csv")->valuestring + 10) != 0)
+                continue; /* same load and unloading: r0_F0_x vs r2_F0_x */
+            assert_true(num(rf, "pull_off_N") == num(r2, "pull_off_N"));
+            assert_true(num(rf, "hysteresis_J") == num(r2, "hysteresis_J"));
+            ++compared;
+        }
+    }
+    assert_int_equal(compared, 4);
+    cJSON_Delete(root);
+    cJSON_Delete(from_file);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_help_and_version),
         cmocka_unit_test(test_run_smooth_scenario),
         cmocka_unit_test(test_set_override),
         cmocka_unit_test(test_bad_scenario),
+        cmocka_unit_test(test_run_rough_scenario),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

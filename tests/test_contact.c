@@ -7,6 +7,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 
 #include <cmocka.h>
 
@@ -219,6 +220,186 @@ static void test_identical_asperities_superpose(void **state) {
     mft_surface_free(many);
 }
 
+/* ---- rough surfaces ---- */
+
+static mft_surface *paper_random(double side_m, unsigned long seed) {
+    const mft_surface_spec spec = {MFT_SURFACE_RANDOM, side_m, 2e7, 40e-6, 5e-6, 100e-6, 110e-6,
+                                   NULL};
+    mft_error err = {0};
+    mft_surface *s = mft_surface_generate(&spec, R_LENS, seed, &err);
+    if (s == NULL) fail_msg("%s", err.message);
+    return s;
+}
+
+/* The gaps of MODEL.md section 5, computed here from the surface independently of the
+ * library's sorted arrays. */
+static void gaps_of(const mft_surface *s, double lens_radius, double *gap) {
+    const size_t n = mft_surface_count(s);
+    const double *x = mft_surface_x_m(s), *y = mft_surface_y_m(s), *h = mft_surface_height_m(s);
+    double h_max = -INFINITY, g_min = INFINITY;
+    for (size_t i = 0; i < n; ++i) h_max = fmax(h_max, h[i]);
+    for (size_t i = 0; i < n; ++i) {
+        gap[i] = (h_max - h[i]) + (x[i] * x[i] + y[i] * y[i]) / (2 * lens_radius);
+        g_min = fmin(g_min, gap[i]);
+    }
+    for (size_t i = 0; i < n; ++i) gap[i] -= g_min;
+}
+
+/* A square lattice of identical caps under a lens so large that its curvature vanishes at the
+ * pattern's size is N copies of one cap. */
+static void test_lattice_of_identical_caps_is_n_times_one(void **state) {
+    (void)state;
+    const double R = 105e-6, huge_lens = 1e12, F1 = 2e-4;
+    const mft_surface_spec spec = {MFT_SURFACE_LATTICE, 1e-3, 2e7, 40e-6, 0.0, R, R, NULL};
+    mft_error err = {0};
+    mft_surface *lat = mft_surface_generate(&spec, huge_lens, 1, &err);
+    assert_non_null(lat);
+    const size_t N = mft_surface_count(lat);
+    assert_int_equal(N, 16); /* 4 x 4 at 0.2236 mm spacing in 1 mm */
+    mft_surface *one = mft_surface_create(1);
+    mft_surface_add(one, 0, 0, 40e-6, R, &err);
+    mft_contact *a = mft_contact_create(one, &PAPER, huge_lens, 400, &err);
+    mft_contact *b = mft_contact_create(lat, &PAPER, huge_lens, 400, &err);
+    mft_loading_result La, Lb;
+    assert_int_equal(mft_contact_load(a, F1, &La, &err), MFT_OK);
+    assert_int_equal(mft_contact_load(b, (double)N * F1, &Lb, &err), MFT_OK);
+    assert_int_equal(Lb.contacts_at_max, N);
+    assert_rel(Lb.delta_max_m, La.delta_max_m, 1e-9, "delta_max");
+    assert_rel(Lb.contact_line_at_max_m, (double)N * La.contact_line_at_max_m, 1e-9, "line");
+    for (int k = 0; k < 2; ++k) {
+        const unsigned mode = k ? MFT_UNLOADING_VISCOELASTIC : MFT_UNLOADING_ELASTIC;
+        const double beta = mft_beta_from_velocity(&PAPER, 20e-6, V_FACTOR);
+        mft_unloading_result Ua, Ub;
+        assert_int_equal(mft_contact_unload(a, mode, beta, 0.0, &Ua, &err), MFT_OK);
+        assert_int_equal(mft_contact_unload(b, mode, beta, 0.0, &Ub, &err), MFT_OK);
+        assert_rel(Ub.pull_off_N, (double)N * Ua.pull_off_N, 1e-9, "pull-off");
+        assert_rel(Ub.hysteresis_J, (double)N * Ua.hysteresis_J, 1e-9, "hysteresis");
+        assert_rel(Ub.delta_at_release_m, Ua.delta_at_release_m, 1e-9, "release");
+    }
+    mft_contact_free(a);
+    mft_contact_free(b);
+    mft_surface_free(one);
+    mft_surface_free(lat);
+}
+
+/* Rough loading: F(Δ_max) = F_max, the contacts are exactly the caps with g_i <= Δ_max, and the
+ * elastic hysteresis is the sum of their own EAH (each contact jumps in and off once). */
+static void test_rough_loading_and_elastic_hysteresis(void **state) {
+    (void)state;
+    mft_surface *s = paper_random(6e-3, 7);
+    const size_t n = mft_surface_count(s);
+    double *gap = malloc(n * sizeof *gap);
+    gaps_of(s, R_LENS, gap);
+    mft_error err = {0};
+    mft_contact *c = mft_contact_create(s, &PAPER, R_LENS, 1000, &err);
+    const double loads[] = {0.005, 0.012, 0.025};
+    for (int l = 0; l < 3; ++l) {
+        mft_loading_result L;
+        assert_int_equal(mft_contact_load(c, loads[l], &L, &err), MFT_OK);
+        assert_rel(L.load_at_max_N, loads[l], 1e-9, "F(delta_max)");
+        size_t touching = 0;
+        double eah = 0.0, area = 0.0;
+        const double *R = mft_surface_radius_m(s);
+        for (size_t i = 0; i < n; ++i) {
+            if (gap[i] > L.delta_max_m) continue;
+            ++touching;
+            mft_jkr_scales sc;
+            mft_jkr_scales_compute(R[i], PAPER.reduced_modulus_Pa, PAPER.work_of_adhesion_J_m2, &sc);
+            eah += mft_jkr_eah_J(&sc);
+            const double a = sc.a0_m * mft_jkr_a_bar_from_delta_bar((L.delta_max_m - gap[i]) / sc.delta0_m);
+            area += PI * a * a;
+        }
+        assert_true(touching > 10);
+        assert_int_equal(L.contacts_at_max, touching);
+        assert_rel(L.area_at_max_m2, area, 1e-10, "area at max");
+        mft_unloading_result U;
+        assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_ELASTIC, NAN, 0.0, &U, &err), MFT_OK);
+        assert_rel(U.hysteresis_J, eah, 1e-10, "elastic hysteresis = sum of EAH");
+    }
+    free(gap);
+    mft_contact_free(c);
+    mft_surface_free(s);
+}
+
+/* The located pull-off of the total is at least as tensile as the total anywhere on a much
+ * finer grid, and no more than the grid's resolution beyond it. */
+static void test_rough_pull_off_is_the_minimum(void **state) {
+    (void)state;
+    mft_surface *s = paper_random(6e-3, 3);
+    mft_error err = {0};
+    mft_contact *c = mft_contact_create(s, &PAPER, R_LENS, 300, &err);
+    mft_loading_result L;
+    assert_int_equal(mft_contact_load(c, F_MAX, &L, &err), MFT_OK);
+    for (int k = 0; k < 4; ++k) {
+        const unsigned mode = k ? MFT_UNLOADING_VISCOELASTIC : MFT_UNLOADING_ELASTIC;
+        const double beta = k ? mft_beta_from_velocity(&PAPER, VELOCITIES[k - 1], V_FACTOR) : NAN;
+        mft_unloading_result U;
+        assert_int_equal(mft_contact_unload(c, mode, beta, 0.0, &U, &err), MFT_OK);
+        const size_t fine = 200000;
+        double F_grid = INFINITY;
+        for (size_t j = 0; j <= fine; ++j) {
+            const double x = U.delta_at_release_m +
+                             (L.delta_max_m - U.delta_at_release_m) * (double)j / (double)fine;
+            F_grid = fmin(F_grid, mft_contact_unloading_load_N(c, x));
+        }
+        assert_true(U.pull_off_N >= -F_grid * (1.0 - 1e-12));
+        assert_rel(U.pull_off_N, -F_grid, 1e-4, "pull-off against a 2e5-point grid");
+        assert_rel(-mft_contact_unloading_load_N(c, U.delta_at_pull_off_m), U.pull_off_N, 1e-12,
+                   "load at the pull-off approach");
+    }
+    mft_contact_free(c);
+    mft_surface_free(s);
+}
+
+/* Pull-off and hysteresis do not move when the curves are sampled more finely, and converge
+ * as the integration tolerance is tightened. */
+static void test_rough_results_converge(void **state) {
+    (void)state;
+    mft_surface *s = paper_random(6e-3, 5);
+    mft_error err = {0};
+    const double beta = mft_beta_from_velocity(&PAPER, 2e-6, V_FACTOR);
+    double po[3], H[3];
+    const size_t points[] = {250, 1000, 4000};
+    for (int m = 0; m < 3; ++m) {
+        mft_contact *c = mft_contact_create(s, &PAPER, R_LENS, points[m], &err);
+        mft_loading_result L;
+        mft_unloading_result U;
+        assert_int_equal(mft_contact_load(c, F_MAX, &L, &err), MFT_OK);
+        assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &U, &err),
+                         MFT_OK);
+        po[m] = U.pull_off_N;
+        H[m] = U.hysteresis_J;
+        mft_contact_free(c);
+    }
+    assert_rel(po[1], po[2], 1e-9, "pull-off vs curve points");
+    assert_rel(po[0], po[2], 1e-9, "pull-off vs curve points (coarse)");
+    assert_true(H[0] == H[2] && H[1] == H[2]); /* exact works: the sampling plays no part */
+    const double tols[] = {1e-7, 1e-9, 1e-11, 1e-13};
+    double prev_po = NAN, prev_dpo = INFINITY, prev_dH = INFINITY, prev_H = NAN;
+    mft_contact *c = mft_contact_create(s, &PAPER, R_LENS, 1000, &err);
+    mft_loading_result L;
+    assert_int_equal(mft_contact_load(c, F_MAX, &L, &err), MFT_OK);
+    for (int t = 0; t < 4; ++t) {
+        mft_unloading_result U;
+        assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, tols[t], &U, &err),
+                         MFT_OK);
+        if (t > 0) {
+            const double dpo = fabs(U.pull_off_N - prev_po) / U.pull_off_N;
+            const double dH = fabs(U.hysteresis_J - prev_H) / U.hysteresis_J;
+            print_message("tol %.0e: pull-off change %.2e, hysteresis change %.2e\n", tols[t], dpo, dH);
+            assert_true(dpo <= fmax(prev_dpo, 1e-13));
+            assert_true(dH <= fmax(prev_dH, 1e-13));
+            prev_dpo = dpo;
+            prev_dH = dH;
+        }
+        prev_po = U.pull_off_N;
+        prev_H = U.hysteresis_J;
+    }
+    assert_true(prev_dpo < 1e-9 && prev_dH < 1e-9);
+    mft_contact_free(c);
+    mft_surface_free(s);
+}
+
 static void test_bad_calls(void **state) {
     (void)state;
     mft_error err = {0};
@@ -250,6 +431,10 @@ int main(void) {
         cmocka_unit_test(test_loop_area_converges_to_hysteresis),
         cmocka_unit_test(test_single_asperity_equals_smooth),
         cmocka_unit_test(test_identical_asperities_superpose),
+        cmocka_unit_test(test_lattice_of_identical_caps_is_n_times_one),
+        cmocka_unit_test(test_rough_loading_and_elastic_hysteresis),
+        cmocka_unit_test(test_rough_pull_off_is_the_minimum),
+        cmocka_unit_test(test_rough_results_converge),
         cmocka_unit_test(test_bad_calls),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
