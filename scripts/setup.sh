@@ -39,6 +39,7 @@ reference)
     install_missing
     build build
     ./build/mft run examples/paper/smooth.ini -o results/smooth
+    ./build/mft run examples/paper/sigma5.ini -o results/sigma5
     ;;
 test)
     install_missing
