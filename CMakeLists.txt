@@ -65,7 +65,7 @@ endforeach()
 set_target_properties(mft_shared PROPERTIES VERSION ${PROJECT_VERSION}
                       SOVERSION ${PROJECT_VERSION_MAJOR})
 
-add_executable(mft_cli app/main.c app/options.c app/cmd_run.c app/cmd_surface.c)
+add_executable(mft_cli app/main.c app/options.c app/gnuplot.c app/cmd_run.c app/cmd_surface.c)
 set_target_properties(mft_cli PROPERTIES OUTPUT_NAME mft)
 target_compile_options(mft_cli PRIVATE ${MFT_WARNINGS})
 target_compile_definitions(mft_cli PRIVATE _POSIX_C_SOURCE=200809L)

@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 PACKAGES=(build-essential cmake pkg-config libgsl-dev libinih-dev libcjson-dev
-          libudunits2-dev libcmocka-dev)
+          libudunits2-dev libcmocka-dev gnuplot-nox)
 JOBS=$(nproc 2>/dev/null || echo 2)
 
 install_missing() {
