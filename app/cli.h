@@ -5,11 +5,18 @@
 #include <stddef.h>
 #include <stdio.h>
 
+#include "mft/plot.h"
+
 /* Exit codes of every subcommand; CLI_HELP: --help was shown, exit 0. */
 enum { EXIT_OK = 0, EXIT_FAILURE_RUN = 1, EXIT_USAGE = 2, CLI_HELP = -1 };
 
 int cmd_run(int argc, char **argv);
 int cmd_surface(int argc, char **argv);
+int cmd_plot(int argc, char **argv);
+
+/* Renders written figure scripts with gnuplot, one line per figure on stderr unless quiet;
+ * EXIT_OK or EXIT_FAILURE_RUN after printing why (gnuplot missing or failing). */
+int cli_render(const mft_plot_scripts *scripts, int quiet);
 
 /* Prints "mft: <message>" to standard error. */
 void cli_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));

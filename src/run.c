@@ -277,14 +277,20 @@ static void resample(const double *x, const double *y, size_t n, const double *x
     }
 }
 
-/* curves/mean_F<i>_<mode>.csv: mean and std over realizations on a common abscissa — loading
- * on [0, min Δ_max], unloading from min Δ_max down to the last release of any realization. */
-static mft_status write_mean_curves(const char *path, const kept_curves *kc, unsigned n_real,
+/* curves/mean_F<i>_<mode>.csv: mean and std over realizations on a common abscissa, the
+ * approach relative to each realization's own Δ_max (u = Δ − Δ_max): the realizations differ
+ * in where Δ = 0 is (their highest cap) by more than the loop's width, but all reach F_max at
+ * u = 0 and unload from there. Loading on [−min Δ_max, 0], unloading from 0 down to the
+ * deepest release of any realization. */
+static mft_status write_mean_curves(const char *path, kept_curves *kc, unsigned n_real,
                                     size_t points, mft_error *err) {
-    double d_max = INFINITY, d_end = INFINITY;
+    double u_min = -INFINITY, u_end = 0.0;
     for (unsigned k = 0; k < n_real; ++k) {
-        d_max = fmin(d_max, kc[k].v[0][0][kc[k].n[0] - 1]);
-        d_end = fmin(d_end, kc[k].v[1][0][kc[k].n[1] - 1]);
+        const double d_max = kc[k].v[0][0][kc[k].n[0] - 1];
+        for (int b = 0; b < 2; ++b)
+            for (size_t j = 0; j < kc[k].n[b]; ++j) kc[k].v[b][0][j] -= d_max;
+        u_min = fmax(u_min, kc[k].v[0][0][0]);
+        u_end = fmin(u_end, kc[k].v[1][0][kc[k].n[1] - 1]);
     }
     /* grid, then per quantity and realization the resampled values */
     double *grid = malloc(points * sizeof(double));
@@ -297,12 +303,12 @@ static mft_status write_mean_curves(const char *path, const kept_curves *kc, uns
         return mft__error_set(err, MFT_ERR_NOMEM, "run: out of memory");
     }
     mft__text t = {0};
-    mft__text_appendf(&t, "phase,delta_m,force_mean_N,force_std_N,area_mean_m2,area_std_m2,"
+    mft__text_appendf(&t, "phase,delta_minus_max_m,force_mean_N,force_std_N,area_mean_m2,area_std_m2,"
                           "contact_line_mean_m,contact_line_std_m,contacts_mean,contacts_std\n");
     for (int b = 0; b < 2; ++b) {
         for (size_t j = 0; j < points; ++j) {
             const double f = (double)j / (double)(points - 1);
-            grid[j] = b == 0 ? f * d_max : d_max - f * (d_max - d_end);
+            grid[j] = b == 0 ? u_min * (1.0 - f) : f * u_end;
         }
         for (unsigned k = 0; k < n_real; ++k)
             for (int q = 0; q < 4; ++q)

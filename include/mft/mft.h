@@ -15,5 +15,6 @@
 #include "mft/contact.h"
 #include "mft/scenario.h"
 #include "mft/run.h"
+#include "mft/plot.h"
 
 #endif
