@@ -260,7 +260,7 @@ static void test_run_rough_scenario(void **state) {
                  cJSON_GetObjectItem(st, "mean_curve_csv")->valuestring);
         char *csv = read_file(path);
         assert_non_null(csv);
-        assert_non_null(strstr(csv, "phase,delta_m,force_mean_N,force_std_N,"));
+        assert_non_null(strstr(csv, "phase,delta_minus_max_m,force_mean_N,force_std_N,"));
         free(csv);
     }
     assert_int_equal(count, 4);
