@@ -34,7 +34,7 @@ endif()
 
 set(MFT_SOURCES
   src/status.c src/material.c src/jkr.c src/muller.c src/scenario.c
-  src/surface.c src/contact.c src/output.c src/run.c src/plot.c)
+  src/surface.c src/contact.c src/output.c src/run.c src/plot.c src/paper.c)
 
 # One object library, two archives: static and shared from the same compiled code.
 add_library(mft_objects OBJECT ${MFT_SOURCES})
@@ -66,10 +66,11 @@ set_target_properties(mft_shared PROPERTIES VERSION ${PROJECT_VERSION}
                       SOVERSION ${PROJECT_VERSION_MAJOR})
 
 add_executable(mft_cli app/main.c app/options.c app/gnuplot.c app/cmd_run.c app/cmd_surface.c
-  app/cmd_plot.c)
+  app/cmd_plot.c app/cmd_paper.c)
 set_target_properties(mft_cli PROPERTIES OUTPUT_NAME mft)
 target_compile_options(mft_cli PRIVATE ${MFT_WARNINGS})
-target_compile_definitions(mft_cli PRIVATE _POSIX_C_SOURCE=200809L)
+target_compile_definitions(mft_cli PRIVATE _POSIX_C_SOURCE=200809L
+                           MFT_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/mft")
 target_link_libraries(mft_cli PRIVATE mft_static)
 
 install(TARGETS mft_static mft_shared mft_cli
@@ -77,6 +78,7 @@ install(TARGETS mft_static mft_shared mft_cli
         LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
         RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY include/mft DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY examples DESTINATION ${CMAKE_INSTALL_DATADIR}/mft)
 # the .pc file locates the prefix from its own place, so `cmake --install --prefix` works too
 file(RELATIVE_PATH MFT_PC_TO_PREFIX "${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig"
      "${CMAKE_INSTALL_PREFIX}")

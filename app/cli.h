@@ -13,6 +13,7 @@ enum { EXIT_OK = 0, EXIT_FAILURE_RUN = 1, EXIT_USAGE = 2, CLI_HELP = -1 };
 int cmd_run(int argc, char **argv);
 int cmd_surface(int argc, char **argv);
 int cmd_plot(int argc, char **argv);
+int cmd_paper(int argc, char **argv);
 
 /* Renders written figure scripts with gnuplot, one line per figure on stderr unless quiet;
  * EXIT_OK or EXIT_FAILURE_RUN after printing why (gnuplot missing or failing). */

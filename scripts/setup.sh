@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # scripts/setup.sh: install what is missing (Debian 12, as root), build, then
-#   reference  run the paper's reference scenario into results/
+#   reference  reproduce the paper's figures into results/ (runs, figures, report.md)
 #   test       run the whole test suite (strict warnings as errors, then ASan+UBSan)
 # Usage: bash scripts/setup.sh reference|test
 set -euo pipefail
@@ -38,8 +38,7 @@ case "${1:-}" in
 reference)
     install_missing
     build build
-    ./build/mft run examples/paper/smooth.ini -o results/smooth
-    ./build/mft run examples/paper/sigma5.ini -o results/sigma5
+    ./build/mft paper -o results
     ;;
 test)
     install_missing

@@ -73,6 +73,8 @@ void mft__text_free(mft__text *t);
  * fsync'ed, then renamed over path. On failure nothing is left at path that was not there. */
 mft_status mft__write_file_atomic(const char *path, const char *data, size_t len,
                                   mft_error *err);
+/* The whole of a text file, NUL-terminated (free it); NULL with err on failure. */
+char *mft__read_text_file(const char *path, mft_error *err);
 /* Creates a folder (and its parents) if missing. */
 mft_status mft__make_dirs(const char *path, mft_error *err);
 

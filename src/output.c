@@ -111,3 +111,23 @@ mft_status mft__write_file_atomic(const char *path, const char *data, size_t len
     }
     return MFT_OK;
 }
+
+char *mft__read_text_file(const char *path, mft_error *err) {
+    FILE *f = fopen(path, "rb");
+    if (f == NULL) {
+        mft__error_set(err, MFT_ERR_IO, "cannot open %s: %s", path, strerror(errno));
+        return NULL;
+    }
+    mft__text t = {0};
+    char buf[65536];
+    size_t n;
+    while ((n = fread(buf, 1, sizeof buf, f)) > 0) mft__text_appendf(&t, "%.*s", (int)n, buf);
+    const int bad = ferror(f) || t.failed;
+    fclose(f);
+    if (bad || t.data == NULL) {
+        mft__text_free(&t);
+        mft__error_set(err, MFT_ERR_IO, "cannot read %s", path);
+        return NULL;
+    }
+    return t.data;
+}

@@ -70,25 +70,6 @@ mft_status mft_plot_script(const char *folder, const char *name, const char *bod
 
 /* ---- reading a run folder -------------------------------------------------------------- */
 
-static char *slurp(const char *path, mft_error *err) {
-    FILE *f = fopen(path, "rb");
-    if (f == NULL) {
-        mft__error_set(err, MFT_ERR_IO, "plot: cannot open %s: %s", path, strerror(errno));
-        return NULL;
-    }
-    mft__text t = {0};
-    char buf[65536];
-    size_t n;
-    while ((n = fread(buf, 1, sizeof buf, f)) > 0) mft__text_appendf(&t, "%.*s", (int)n, buf);
-    const int bad = ferror(f) || t.failed;
-    fclose(f);
-    if (bad || t.data == NULL) {
-        mft__text_free(&t);
-        mft__error_set(err, MFT_ERR_IO, "plot: cannot read %s", path);
-        return NULL;
-    }
-    return t.data;
-}
 
 /* One curve group of the run: a statistics entry and the file drawn for it. */
 typedef struct {
@@ -284,7 +265,7 @@ mft_status mft_plot_run_folder(const char *dir, mft_plot_scripts *out, mft_error
     const int fn = snprintf(figures, sizeof figures, "%s/figures", dir);
     MFT__RETURN_IF(fn < 0 || (size_t)fn >= sizeof figures, err, MFT_ERR_INVALID,
                    "plot: folder name too long");
-    char *text = slurp(path, err);
+    char *text = mft__read_text_file(path, err);
     if (text == NULL) return err ? err->status : MFT_ERR_IO;
     cJSON *root = cJSON_Parse(text);
     free(text);

@@ -16,5 +16,6 @@
 #include "mft/scenario.h"
 #include "mft/run.h"
 #include "mft/plot.h"
+#include "mft/paper.h"
 
 #endif
