@@ -307,6 +307,65 @@ static void test_run_rough_scenario(void **state) {
     cJSON_Delete(from_file);
 }
 
+/* mft plot on a run folder: every figure as PNG and PDF, and its script; without gnuplot on
+ * PATH a clear message and a non-zero exit, the scripts written anyway. */
+static void test_plot(void **state) {
+    (void)state;
+    char args[2048], out[8192], path[1024];
+    snprintf(args, sizeof args, "run examples/paper/sigma5.ini -q --set surface.side='4 mm' "
+             "--set surface.realizations=2 -o '%s/pl'", tmp_dir);
+    assert_int_equal(run_mft(args, out, sizeof out), 0);
+    snprintf(args, sizeof args, "plot '%s/pl'", tmp_dir);
+    assert_int_equal(run_mft(args, out, sizeof out), 0);
+    const char *figures[] = {"af_loops", "f_delta", "pull_off_vs_velocity", "hysteresis_vs_velocity"};
+    for (int k = 0; k < 4; ++k) {
+        const char *ext[] = {"png", "pdf", "gp"};
+        for (int e = 0; e < 3; ++e) {
+            snprintf(path, sizeof path, "%s/pl/figures/%s.%s", tmp_dir, figures[k], ext[e]);
+            struct stat st;
+            assert_int_equal(stat(path, &st), 0);
+            assert_true(st.st_size > 500);
+        }
+    }
+    snprintf(path, sizeof path, "%s/pl/figures/af_loops.png", tmp_dir);
+    char *png = read_file(path);
+    assert_memory_equal(png + 1, "PNG", 3);
+    free(png);
+    /* no gnuplot on PATH */
+    snprintf(args, sizeof args, "plot '%s/pl'", tmp_dir);
+    assert_int_equal(run_mft_env("PATH=/nonexistent", args, out, sizeof out), 1);
+    assert_non_null(strstr(out, "gnuplot was not found"));
+    snprintf(args, sizeof args, "plot '%s/missing'", tmp_dir);
+    assert_int_equal(run_mft(args, out, sizeof out), 1);
+    assert_non_null(strstr(out, "missing/summary.json"));
+}
+
+/* mft paper end to end: every run, the cross-run figures and the report. */
+static void test_paper(void **state) {
+    (void)state;
+    char args[2048], out[8192], path[1024];
+    snprintf(args, sizeof args, "paper -q -o '%s/paper'", tmp_dir);
+    assert_int_equal(run_mft(args, out, sizeof out), 0);
+    snprintf(path, sizeof path, "%s/paper/report.md", tmp_dir);
+    char *report = read_file(path);
+    assert_non_null(report);
+    const char *sections[] = {"## smooth", "## sigma5 ", "## sigma5_max_load", "## sigma0",
+                              "## sigma10", "| 5A: smooth lens"};
+    for (int k = 0; k < 6; ++k) assert_non_null(strstr(report, sections[k]));
+    free(report);
+    const char *figures[] = {"fig4_af_sigma", "fig4_f_delta_sigma", "fig4_pull_off_vs_sigma",
+                             "fig5a_smooth_loops", "fig6_pull_off_vs_velocity",
+                             "fig6_hysteresis_vs_velocity"};
+    for (int k = 0; k < 6; ++k) {
+        snprintf(path, sizeof path, "%s/paper/figures/%s.png", tmp_dir, figures[k]);
+        assert_true(exists(path));
+        snprintf(path, sizeof path, "%s/paper/figures/%s.pdf", tmp_dir, figures[k]);
+        assert_true(exists(path));
+    }
+    snprintf(path, sizeof path, "%s/paper/sigma5_max_load/figures/pull_off_vs_max_load.png", tmp_dir);
+    assert_true(exists(path));
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_help_and_version),
@@ -314,6 +373,8 @@ int main(void) {
         cmocka_unit_test(test_set_override),
         cmocka_unit_test(test_bad_scenario),
         cmocka_unit_test(test_run_rough_scenario),
+        cmocka_unit_test(test_plot),
+        cmocka_unit_test(test_paper),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
