@@ -33,12 +33,19 @@ typedef struct {
     int quiet;
     int allow_realization; /* set by the caller before parsing */
     unsigned realization;
+    int allow_force; /* set by the caller before parsing */
+    int force;
 } cli_scenario_args;
 
 /* Parses argv[1..argc) (argv[0] is the command's name); returns EXIT_OK, CLI_HELP after
  * printing usage, or EXIT_USAGE after printing the error. */
 int cli_parse_scenario_args(int argc, char **argv, const char *command, cli_scenario_args *out,
                             void (*usage)(FILE *));
+
+/* SIGINT and SIGTERM set a flag that the progress callbacks turn into a clean stop (the
+ * output folder left unchanged); a second signal ends the process. */
+void cli_catch_interrupts(void);
+int cli_interrupted(void);
 
 /* Decimal digits only, at most 10^9; 0 on success. */
 int cli_parse_unsigned(const char *text, unsigned *out);

@@ -15,7 +15,7 @@
 
 static void usage(FILE *out) {
     fprintf(out,
-            "Usage: mft paper [-o DIR] [--scenarios FOLDER] [--quiet]\n"
+            "Usage: mft paper [-o DIR] [--scenarios FOLDER] [--force] [--quiet]\n"
             "\n"
             "Reproduces the numerical figures of Violano, Chateauminois & Afferrante (2020),\n"
             "Part II: runs every scenario of examples/paper/ into DIR/<name>/ (smooth, sigma5,\n"
@@ -27,6 +27,7 @@ static void usage(FILE *out) {
             "  -o, --output DIR       output folder (default: results)\n"
             "  --scenarios FOLDER     where the paper's scenarios are (default: examples/paper,\n"
             "                         else " MFT_DATA_DIR "/examples/paper)\n"
+            "  --force                replace the results of an earlier run in DIR/<name>\n"
             "  -q, --quiet            no progress on standard error\n"
             "  -h, --help             show this help\n");
 }
@@ -44,6 +45,7 @@ typedef struct {
 
 static int report(size_t done, size_t total, void *user) {
     const paper_progress *p = user;
+    if (cli_interrupted()) return 1;
     if (!p->quiet && done == total)
         fprintf(stderr, "mft: paper %zu/%zu: %s, %zu cycles done\n", p->run + 1, p->runs, p->name,
                 total);
@@ -52,7 +54,8 @@ static int report(size_t done, size_t total, void *user) {
 
 int cmd_paper(int argc, char **argv) {
     const char *out_dir = "results", *scenarios = NULL;
-    int quiet = 0;
+    int quiet = 0, force = 0;
+    cli_catch_interrupts();
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
@@ -64,6 +67,8 @@ int cmd_paper(int argc, char **argv) {
             scenarios = argv[++i];
         } else if (strcmp(a, "-q") == 0 || strcmp(a, "--quiet") == 0) {
             quiet = 1;
+        } else if (strcmp(a, "--force") == 0) {
+            force = 1;
         } else {
             cli_error("paper: unexpected argument '%s' (try 'mft paper --help')", a);
             return EXIT_USAGE;
@@ -91,7 +96,7 @@ int cmd_paper(int argc, char **argv) {
         snprintf(path, sizeof path, "%s/%s.ini", scenarios, runs[r].name);
         snprintf(dir, sizeof dir, "%s/%s", out_dir, runs[r].name);
         paper_progress pp = {quiet, runs[r].name, r, n_runs};
-        const mft_run_options opts = {0.0, report, &pp};
+        const mft_run_options opts = {.force = force, .progress = report, .progress_user = &pp};
         mft_plot_scripts scripts = {0};
         if (mft_scenario_load(path, NULL, 0, sc, &err) != MFT_OK ||
             mft_run_scenario(sc, dir, &opts, &err) != MFT_OK ||

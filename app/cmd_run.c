@@ -9,7 +9,7 @@
 
 static void usage(FILE *out) {
     fprintf(out,
-            "Usage: mft run SCENARIO [-o DIR] [--set SECTION.KEY=VALUE]... [--quiet]\n"
+            "Usage: mft run SCENARIO [-o DIR] [--set SECTION.KEY=VALUE]... [--force] [--quiet]\n"
             "\n"
             "Runs one loading-unloading cycle for every combination of the scenario's list keys\n"
             "(max_load, velocity or beta, unloading) and every realization, and writes:\n"
@@ -18,12 +18,15 @@ static void usage(FILE *out) {
             "  DIR/curves/*.csv    phase,delta_m,force_N,area_m2,contact_line_m,contacts\n"
             "                      (and mean_*.csv over realizations when there are several)\n"
             "  DIR/surfaces/r<k>.csv  the asperities of realization k (x_m,y_m,height_m,radius_m)\n"
-            "Every file is written to a temporary name and renamed into place.\n"
+            "The folder is written as a whole: into DIR.partial-XXXXXX, moved to DIR at the end,\n"
+            "so an interrupted (Ctrl-C, SIGTERM) or failed run leaves DIR as it was.\n"
             "\n"
             "Options:\n"
             "  -o, --output DIR    output folder (default: results/<scenario name>)\n"
             "  --set S.K=VALUE     override a scenario key, e.g. --set protocol.max_load=\"30 mN\"\n"
             "                      (repeatable; applied after the file, in order)\n"
+            "  --force             replace the results of an earlier run in DIR (refused\n"
+            "                      otherwise)\n"
             "  -q, --quiet         no progress on standard error\n"
             "  -h, --help          show this help\n"
             "\n"
@@ -42,6 +45,7 @@ static double seconds_between(struct timespec a, struct timespec b) {
 
 static int report_progress(size_t done, size_t total, void *user) {
     progress_state *ps = user;
+    if (cli_interrupted()) return 1; /* stop: nothing of the output folder is changed */
     if (ps->quiet) return 0;
     struct timespec now;
     clock_gettime(CLOCK_MONOTONIC, &now);
@@ -65,7 +69,8 @@ static void default_output(const char *scenario, char *out, size_t size) {
 }
 
 int cmd_run(int argc, char **argv) {
-    cli_scenario_args args = {0};
+    cli_scenario_args args = {.allow_force = 1};
+    cli_catch_interrupts();
     const int parsed = cli_parse_scenario_args(argc, argv, "run", &args, usage);
     if (parsed != EXIT_OK) return parsed == CLI_HELP ? EXIT_OK : parsed;
     char default_dir[4096];
@@ -89,7 +94,8 @@ int cmd_run(int argc, char **argv) {
     progress_state ps = {args.quiet, {0, 0}, {0, 0}};
     clock_gettime(CLOCK_MONOTONIC, &ps.start);
     ps.last = ps.start;
-    const mft_run_options opts = {0.0, report_progress, &ps};
+    const mft_run_options opts = {
+        .force = args.force, .progress = report_progress, .progress_user = &ps};
     const mft_status st = mft_run_scenario(sc, out_dir, &opts, &err);
     free(sc);
     if (st != MFT_OK) {

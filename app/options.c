@@ -1,4 +1,5 @@
 /* app/options.c: the options shared by the commands that read a scenario. */
+#include <signal.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -6,9 +7,10 @@
 
 int cli_parse_scenario_args(int argc, char **argv, const char *command, cli_scenario_args *out,
                             void (*usage)(FILE *)) {
-    const int allow_realization = out->allow_realization;
+    const int allow_realization = out->allow_realization, allow_force = out->allow_force;
     memset(out, 0, sizeof *out);
     out->allow_realization = allow_realization;
+    out->allow_force = allow_force;
     for (int i = 1; i < argc; ++i) {
         const char *a = argv[i];
         if (strcmp(a, "-h") == 0 || strcmp(a, "--help") == 0) {
@@ -33,6 +35,8 @@ int cli_parse_scenario_args(int argc, char **argv, const char *command, cli_scen
             out->overrides[out->override_count++] = value;
         } else if (strcmp(a, "-q") == 0 || strcmp(a, "--quiet") == 0) {
             out->quiet = 1;
+        } else if (strcmp(a, "--force") == 0 && out->allow_force) {
+            out->force = 1;
         } else if (strcmp(a, "--realization") == 0 && out->allow_realization) {
             if (++i >= argc || cli_parse_unsigned(argv[i], &out->realization) != 0) {
                 cli_error("%s: --realization needs a non-negative integer", command);
@@ -66,3 +70,24 @@ int cli_parse_unsigned(const char *text, unsigned *out) {
     *out = (unsigned)v;
     return 0;
 }
+
+/* ---- interruption: SIGINT and SIGTERM ask the run to stop at the next cycle ---- */
+
+static volatile sig_atomic_t interrupted = 0;
+
+static void on_signal(int sig) {
+    interrupted = 1;
+    signal(sig, SIG_DFL); /* a second one ends the process at once */
+}
+
+void cli_catch_interrupts(void) {
+    struct sigaction sa;
+    memset(&sa, 0, sizeof sa);
+    sa.sa_handler = on_signal;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, NULL);
+    sigaction(SIGTERM, &sa, NULL);
+    signal(SIGXFSZ, SIG_IGN); /* a file-size limit is a failing write, reported, not a crash */
+}
+
+int cli_interrupted(void) { return interrupted != 0; }

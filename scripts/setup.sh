@@ -38,7 +38,7 @@ case "${1:-}" in
 reference)
     install_missing
     build build
-    ./build/mft paper -o results
+    ./build/mft paper --force -o results   # --force: a second set-up replaces the results
     ;;
 test)
     install_missing

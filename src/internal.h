@@ -75,6 +75,16 @@ mft_status mft__write_file_atomic(const char *path, const char *data, size_t len
                                   mft_error *err);
 /* The whole of a text file, NUL-terminated (free it); NULL with err on failure. */
 char *mft__read_text_file(const char *path, mft_error *err);
+/* An output folder is written as a whole: mft__output_begin checks out_dir (absent, empty, or
+ * an mft output folder — then only with force) and creates a staging folder beside it, where
+ * every file is written; mft__output_commit moves it into place (the previous results, if any,
+ * moved aside first and removed after); on failure the caller removes the staging folder with
+ * mft__remove_tree and out_dir is unchanged. */
+mft_status mft__output_begin(const char *out_dir, int force, char *staging, size_t size,
+                             mft_error *err);
+mft_status mft__output_commit(const char *staging, const char *out_dir, mft_error *err);
+void mft__remove_tree(const char *path);
+
 /* Creates a folder (and its parents) if missing. */
 mft_status mft__make_dirs(const char *path, mft_error *err);
 

@@ -3,11 +3,15 @@
  * Results are never written in place: a temporary file in the target's folder is written,
  * flushed, fsync'ed and renamed over the target, so a reader sees either the old file or the
  * complete new one, and a failure (full disk, I/O error) leaves the old one intact. */
+/* nftw and mkdtemp: XSI in glibc's headers */
+#define _XOPEN_SOURCE 700
 #include <errno.h>
 #include <fcntl.h>
+#include <ftw.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <dirent.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -130,4 +134,95 @@ char *mft__read_text_file(const char *path, mft_error *err) {
         return NULL;
     }
     return t.data;
+}
+
+/* ---- output folders replaced as a whole ---- */
+
+static int remove_entry(const char *path, const struct stat *sb, int flag, struct FTW *ftw) {
+    (void)sb;
+    (void)ftw;
+    return flag == FTW_DP ? rmdir(path) : unlink(path);
+}
+
+void mft__remove_tree(const char *path) { nftw(path, remove_entry, 16, FTW_DEPTH | FTW_PHYS); }
+
+/* What a folder holds: 0 absent, 1 empty, 2 an mft output (summary.json), 3 something else. */
+static int folder_state(const char *path) {
+    struct stat st;
+    if (stat(path, &st) != 0) return 0;
+    if (!S_ISDIR(st.st_mode)) return 3;
+    char summary[4200];
+    snprintf(summary, sizeof summary, "%s/summary.json", path);
+    if (stat(summary, &st) == 0) return 2;
+    DIR *d = opendir(path);
+    if (d == NULL) return 3;
+    int entries = 0;
+    for (struct dirent *e; (e = readdir(d)) != NULL;)
+        if (strcmp(e->d_name, ".") != 0 && strcmp(e->d_name, "..") != 0) ++entries;
+    closedir(d);
+    return entries ? 3 : 1;
+}
+
+mft_status mft__output_begin(const char *out_dir, int force, char *staging, size_t size,
+                             mft_error *err) {
+    const size_t len = strlen(out_dir);
+    MFT__RETURN_IF(len == 0 || len + 32 > size, err, MFT_ERR_INVALID,
+                   "output: bad folder name '%s'", out_dir);
+    const int state = folder_state(out_dir);
+    MFT__RETURN_IF(state == 2 && !force, err, MFT_ERR_IO,
+                   "output: %s already holds results (summary.json); use --force to replace "
+                   "them, or choose another folder",
+                   out_dir);
+    MFT__RETURN_IF(state == 3, err, MFT_ERR_IO,
+                   "output: %s exists and is not an mft output folder (not empty, no "
+                   "summary.json); choose another folder",
+                   out_dir);
+    /* the staging folder is a sibling, on the same file system, so the final move is a rename */
+    char base[4096];
+    memcpy(base, out_dir, len + 1);
+    for (size_t n = len; n > 1 && base[n - 1] == '/'; --n) base[n - 1] = '\0';
+    char parent[4096];
+    memcpy(parent, base, strlen(base) + 1);
+    char *slash = strrchr(parent, '/');
+    if (slash != NULL) {
+        if (slash == parent)
+            slash[1] = '\0';
+        else
+            *slash = '\0';
+        MFT__TRY(mft__make_dirs(parent, err));
+    }
+    snprintf(staging, size, "%s.partial-XXXXXX", base);
+    if (mkdtemp(staging) == NULL)
+        return mft__error_set(err, MFT_ERR_IO, "output: cannot create a folder next to %s: %s",
+                              out_dir, strerror(errno));
+    return MFT_OK;
+}
+
+mft_status mft__output_commit(const char *staging, const char *out_dir_given, mft_error *err) {
+    char out_dir[4096];
+    snprintf(out_dir, sizeof out_dir, "%s", out_dir_given);
+    for (size_t n = strlen(out_dir); n > 1 && out_dir[n - 1] == '/'; --n) out_dir[n - 1] = '\0';
+    const int state = folder_state(out_dir);
+    char previous[4200] = "";
+    if (state == 1) {
+        rmdir(out_dir);
+    } else if (state == 2) {
+        snprintf(previous, sizeof previous, "%s.previous-XXXXXX", out_dir);
+        if (mkdtemp(previous) == NULL || rmdir(previous) != 0 || rename(out_dir, previous) != 0) {
+            const int e = errno;
+            mft__remove_tree(staging);
+            return mft__error_set(err, MFT_ERR_IO,
+                                  "output: cannot move the previous %s aside: %s (it is unchanged)",
+                                  out_dir, strerror(e));
+        }
+    }
+    if (rename(staging, out_dir) != 0) {
+        const int e = errno;
+        if (previous[0]) rename(previous, out_dir); /* put the old results back */
+        mft__remove_tree(staging);
+        return mft__error_set(err, MFT_ERR_IO, "output: cannot move the new results to %s: %s",
+                              out_dir, strerror(e));
+    }
+    if (previous[0]) mft__remove_tree(previous);
+    return MFT_OK;
 }

@@ -425,16 +425,18 @@ mft_status mft_run_scenario(const mft_scenario *sc, const char *out_dir,
     mft_surface *surface = build_surface(sc, 0, err);
     if (surface == NULL) return err ? err->status : MFT_ERR_INVALID;
 
-    char curves_dir[4200], surfaces_dir[4200], path[4400];
-    snprintf(curves_dir, sizeof curves_dir, "%s/curves", out_dir);
-    snprintf(surfaces_dir, sizeof surfaces_dir, "%s/surfaces", out_dir);
-    mft_status status = mft__make_dirs(out_dir, err);
-    if (status == MFT_OK) status = mft__make_dirs(curves_dir, err);
-    if (status == MFT_OK) status = mft__make_dirs(surfaces_dir, err);
+    /* everything is written into a staging folder beside out_dir, moved into place at the end:
+     * an interrupted or failed run leaves out_dir as it was */
+    char staging[4200], curves_dir[4300], surfaces_dir[4300], path[4600];
+    mft_status status = mft__output_begin(out_dir, opts.force, staging, sizeof staging, err);
     if (status != MFT_OK) {
         mft_surface_free(surface);
         return status;
     }
+    snprintf(curves_dir, sizeof curves_dir, "%s/curves", staging);
+    snprintf(surfaces_dir, sizeof surfaces_dir, "%s/surfaces", staging);
+    status = mft__make_dirs(curves_dir, err);
+    if (status == MFT_OK) status = mft__make_dirs(surfaces_dir, err);
 
     int bad = 0;
     size_t done = 0;
@@ -445,6 +447,7 @@ mft_status mft_run_scenario(const mft_scenario *sc, const char *out_dir,
     cJSON *root = cJSON_CreateObject();
     cJSON *runs = cJSON_CreateArray();
     mft_contact *contact = NULL;
+    if (status != MFT_OK) goto done;
     if (!scalars || !kept || !column || !root || !runs) {
         status = mft__error_set(err, MFT_ERR_NOMEM, "run: out of memory");
         goto done;
@@ -597,7 +600,7 @@ mft_status mft_run_scenario(const mft_scenario *sc, const char *out_dir,
             status = mft__error_set(err, MFT_ERR_NOMEM, "run: out of memory printing JSON");
             goto done;
         }
-        snprintf(path, sizeof path, "%s/summary.json", out_dir);
+        snprintf(path, sizeof path, "%s/summary.json", staging);
         mft__text t = {0};
         mft__text_appendf(&t, "%s\n", text);
         cJSON_free(text);
@@ -606,7 +609,17 @@ mft_status mft_run_scenario(const mft_scenario *sc, const char *out_dir,
         mft__text_free(&t);
     }
 
+    if (status == MFT_OK) status = mft__output_commit(staging, out_dir, err);
+
 done:
+    if (status != MFT_OK) {
+        mft__remove_tree(staging);
+        if (err != NULL && status != MFT_ERR_NOMEM) {
+            const size_t len = strlen(err->message);
+            snprintf(err->message + len, sizeof err->message - len,
+                     "; nothing was written to %s (its previous content is intact)", out_dir);
+        }
+    }
     mft_contact_free(contact);
     mft_surface_free(surface);
     cJSON_Delete(root);

@@ -1289,3 +1289,185 @@ mft_status mft_quantity_parse(const char *text, const char *si_unit, double *val
     freelocale(c_locale);
     return status;
 }
+
+/* ----------------------------------------------------------------------------------------- */
+/* Writing a scenario back (mft_scenario_write_ini)                                           */
+
+/* The reader's longest line (inih's buffer less '\r', '\n' and NUL; see read_line). */
+#define WRITE_LINE_MAX 197
+
+/* Shortest "%.*g" of v that strtod reads back to v (at most 17 digits), under the C locale
+ * that the caller has installed. */
+static void format_shortest(double v, char *buf, size_t size) {
+    for (int prec = 1; prec <= 17; ++prec) {
+        snprintf(buf, size, "%.*g", prec, v);
+        if (strtod(buf, NULL) == v) return;
+    }
+    snprintf(buf, size, "%.17g", v);
+}
+
+typedef struct {
+    mft__text text;
+    mft_status status;
+    mft_error *err;
+    const char *path;
+} ini_writer;
+
+static void ini_fail(ini_writer *w, mft_status status, const char *fmt, ...) MFT__PRINTF(3, 4);
+static void ini_fail(ini_writer *w, mft_status status, const char *fmt, ...) {
+    if (w->status != MFT_OK) return;
+    va_list ap;
+    va_start(ap, fmt);
+    mft__error_setv(w->err, status, fmt, ap);
+    va_end(ap);
+    w->status = status;
+}
+
+/* "key = value\n", refused when the reader could not take the line back. */
+static void ini_line(ini_writer *w, const char *section, const char *key, const char *value) {
+    if (w->status != MFT_OK) return;
+    const size_t len = strlen(key) + 3 + strlen(value);
+    if (len > WRITE_LINE_MAX) {
+        ini_fail(w, MFT_ERR_RANGE,
+                 "%s: [%s] %s would be a line of %zu characters, more than the scenario "
+                 "reader's %d: the file could not be read back",
+                 w->path, section, key, len, WRITE_LINE_MAX);
+        return;
+    }
+    mft__text_appendf(&w->text, "%s = %s\n", key, value);
+}
+
+static void ini_number(ini_writer *w, const char *section, const char *key, double v) {
+    char buf[40];
+    if (!isfinite(v)) {
+        ini_fail(w, MFT_ERR_RANGE, "%s: [%s] %s = %g is not finite", w->path, section, key, v);
+        return;
+    }
+    format_shortest(v, buf, sizeof buf);
+    ini_line(w, section, key, buf);
+}
+
+static void ini_list(ini_writer *w, const char *section, const char *key, const double *v,
+                     size_t count) {
+    char line[MFT_SCENARIO_LIST_MAX * 32];
+    size_t used = 0;
+    line[0] = '\0';
+    for (size_t i = 0; i < count; ++i) {
+        char buf[40];
+        if (!isfinite(v[i])) {
+            ini_fail(w, MFT_ERR_RANGE, "%s: [%s] %s: value %zu (%g) is not finite", w->path,
+                     section, key, i + 1, v[i]);
+            return;
+        }
+        format_shortest(v[i], buf, sizeof buf);
+        const int n = snprintf(line + used, sizeof line - used, "%s%s", i ? ", " : "", buf);
+        if (n > 0) used += (size_t)n;
+        if (used >= sizeof line) used = sizeof line - 1;
+    }
+    ini_line(w, section, key, line);
+}
+
+/* Whether the INI syntax can carry s as a value (see read_line and find_chars_or_comment). */
+static int ini_value_ok(const char *s) {
+    const size_t len = strlen(s);
+    if (len == 0 || is_space((unsigned char)s[0]) || is_space((unsigned char)s[len - 1]))
+        return 0;
+    for (size_t i = 0; i < len; ++i) {
+        if (s[i] == '\n' || s[i] == '\r') return 0;
+        if (s[i] == ';' && i > 0 && is_space((unsigned char)s[i - 1])) return 0;
+    }
+    return utf8_valid(s);
+}
+
+mft_status mft_scenario_write_ini(const mft_scenario *sc, const char *path, mft_error *err) {
+    mft__error_clear(err);
+    MFT__RETURN_IF(sc == NULL || path == NULL, err, MFT_ERR_INVALID,
+                   "scenario: write: NULL argument");
+    mft_error why = {0};
+    if (mft_material_check(&sc->material, &why) != MFT_OK)
+        return mft__error_set(err, why.status, "%s: %s", path, why.message);
+    MFT__RETURN_IF(!mft__is_positive(sc->indenter_radius_m), err, MFT_ERR_RANGE,
+                   "%s: [indenter] radius = %g m must be finite and > 0", path,
+                   sc->indenter_radius_m);
+    MFT__RETURN_IF(sc->protocol.max_load_count == 0 ||
+                       sc->protocol.max_load_count > MFT_SCENARIO_LIST_MAX ||
+                       sc->protocol.velocity_count > MFT_SCENARIO_LIST_MAX ||
+                       sc->protocol.beta_count > MFT_SCENARIO_LIST_MAX,
+                   err, MFT_ERR_RANGE,
+                   "%s: [protocol] needs 1 to %d max_load values and at most %d velocity and "
+                   "beta values",
+                   path, MFT_SCENARIO_LIST_MAX, MFT_SCENARIO_LIST_MAX);
+    MFT__RETURN_IF((size_t)sc->surface.kind >= KIND_COUNT, err, MFT_ERR_INVALID,
+                   "%s: [surface] kind %d is not a surface kind", path, (int)sc->surface.kind);
+    MFT__RETURN_IF(sc->surface.file[0] != '\0' && !ini_value_ok(sc->surface.file), err,
+                   MFT_ERR_RANGE,
+                   "%s: [surface] file '%s' cannot be written in a scenario file (empty, a "
+                   "newline, surrounding spaces, ' ;' or invalid UTF-8)",
+                   path, sc->surface.file);
+
+    /* %g writes the decimal point of LC_NUMERIC and strtod reads it: the "C" locale, for this
+     * thread only, so the file reads back whatever locale the application set. */
+    locale_t c_locale = newlocale(LC_ALL_MASK, "C", (locale_t)0);
+    MFT__RETURN_IF(c_locale == (locale_t)0, err, MFT_ERR_NOMEM,
+                   "%s: cannot create the C locale", path);
+    const locale_t previous = uselocale(c_locale);
+
+    ini_writer w = {{0}, MFT_OK, err, path};
+    mft__text_appendf(&w.text,
+                      "; written by mft %s: every value in SI (a bare number is SI)\n"
+                      "\n[material]\n",
+                      mft_version());
+    ini_number(&w, "material", "reduced_modulus", sc->material.reduced_modulus_Pa);
+    ini_number(&w, "material", "work_of_adhesion", sc->material.work_of_adhesion_J_m2);
+    ini_number(&w, "material", "gent_schultz_c", sc->material.gent_schultz_c);
+    ini_number(&w, "material", "gent_schultz_n", sc->material.gent_schultz_n);
+    mft__text_appendf(&w.text, "\n[indenter]\n");
+    ini_number(&w, "indenter", "radius", sc->indenter_radius_m);
+
+    mft__text_appendf(&w.text, "\n[surface]\n");
+    ini_line(&w, "surface", "kind", mft_surface_kind_name(sc->surface.kind));
+    if (sc->surface.file[0] != '\0') ini_line(&w, "surface", "file", sc->surface.file);
+    /* 0 means "not given" for these (the reader refuses 0 as a value) */
+    if (sc->surface.side_m != 0.0) ini_number(&w, "surface", "side", sc->surface.side_m);
+    if (sc->surface.density_m2 != 0.0)
+        ini_number(&w, "surface", "density", sc->surface.density_m2);
+    if (sc->surface.height_mean_m != 0.0)
+        ini_number(&w, "surface", "height_mean", sc->surface.height_mean_m);
+    ini_number(&w, "surface", "height_sigma", sc->surface.height_sigma_m);
+    if (sc->surface.radius_min_m != 0.0)
+        ini_number(&w, "surface", "radius_min", sc->surface.radius_min_m);
+    if (sc->surface.radius_max_m != 0.0)
+        ini_number(&w, "surface", "radius_max", sc->surface.radius_max_m);
+    mft__text_appendf(&w.text, "seed = %lu\nrealizations = %u\n", sc->surface.seed,
+                      sc->surface.realizations);
+
+    mft__text_appendf(&w.text, "\n[protocol]\n");
+    ini_list(&w, "protocol", "max_load", sc->protocol.max_load_N, sc->protocol.max_load_count);
+    if (sc->protocol.velocity_count > 0)
+        ini_list(&w, "protocol", "velocity", sc->protocol.velocity_m_s,
+                 sc->protocol.velocity_count);
+    ini_number(&w, "protocol", "velocity_factor", sc->protocol.velocity_factor);
+    if (sc->protocol.beta_count > 0)
+        ini_list(&w, "protocol", "beta", sc->protocol.beta, sc->protocol.beta_count);
+    const unsigned modes = sc->protocol.unloading;
+    if (modes == 0 || (modes & ~(MFT_UNLOADING_ELASTIC | MFT_UNLOADING_VISCOELASTIC)) != 0)
+        ini_fail(&w, MFT_ERR_RANGE, "%s: [protocol] unloading flags %u are not a set of modes",
+                 path, modes);
+    ini_line(&w, "protocol", "unloading",
+             modes == MFT_UNLOADING_ELASTIC        ? "elastic"
+             : modes == MFT_UNLOADING_VISCOELASTIC ? "viscoelastic"
+                                                   : "elastic, viscoelastic");
+
+    mft__text_appendf(&w.text, "\n[output]\n");
+    if (sc->output.has_probe_load)
+        ini_number(&w, "output", "probe_load", sc->output.probe_load_N);
+    mft__text_appendf(&w.text, "curve_points = %zu\n", sc->output.curve_points);
+
+    uselocale(previous);
+    freelocale(c_locale);
+    if (w.status == MFT_OK && w.text.failed)
+        ini_fail(&w, MFT_ERR_NOMEM, "%s: out of memory", path);
+    if (w.status == MFT_OK) w.status = mft__write_file_atomic(path, w.text.data, w.text.length, err);
+    mft__text_free(&w.text);
+    return w.status;
+}

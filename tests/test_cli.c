@@ -366,6 +366,82 @@ static void test_paper(void **state) {
     assert_true(exists(path));
 }
 
+/* The output folder is replaced as a whole or not at all. */
+static int count_partials(void) {
+    char cmd[600];
+    snprintf(cmd, sizeof cmd, "ls -a '%s' | grep -c -e '\\.partial-' -e '\\.previous-'", tmp_dir);
+    FILE *p = popen(cmd, "r");
+    int n = -1;
+    if (fscanf(p, "%d", &n) != 1) n = -1;
+    pclose(p);
+    return n;
+}
+
+static void test_output_folder_safety(void **state) {
+    (void)state;
+    char args[2048], out[8192], path[1024];
+    const char *quick = "--set protocol.unloading=elastic --set output.curve_points=50 -q";
+    snprintf(args, sizeof args, "run examples/paper/smooth.ini %s -o '%s/keep'", quick, tmp_dir);
+    assert_int_equal(run_mft(args, out, sizeof out), 0);
+    snprintf(path, sizeof path, "%s/keep/summary.json", tmp_dir);
+    char *before = read_file(path);
+    /* results are not overwritten silently */
+    assert_int_equal(run_mft(args, out, sizeof out), 1);
+    assert_non_null(strstr(out, "already holds results"));
+    assert_non_null(strstr(out, "--force"));
+    /* a folder with other things in it is refused */
+    snprintf(args, sizeof args, "mkdir -p '%s/other' && touch '%s/other/notes.txt'", tmp_dir, tmp_dir);
+    assert_int_equal(system(args), 0);
+    snprintf(args, sizeof args, "run examples/paper/smooth.ini %s -o '%s/other'", quick, tmp_dir);
+    assert_int_equal(run_mft(args, out, sizeof out), 1);
+    assert_non_null(strstr(out, "not an mft output folder"));
+    snprintf(path, sizeof path, "%s/other/notes.txt", tmp_dir);
+    assert_true(exists(path));
+    /* a failing write (file-size limit: the curve files do not fit) leaves the old results */
+    snprintf(args, sizeof args,
+             "run examples/paper/smooth.ini -q --force --set output.curve_points=5000 -o '%s/keep'",
+             tmp_dir);
+    assert_int_equal(run_mft_env("ulimit -f 8;", args, out, sizeof out), 1);
+    assert_non_null(strstr(out, "failed"));
+    assert_non_null(strstr(out, "previous content is intact"));
+    snprintf(path, sizeof path, "%s/keep/summary.json", tmp_dir);
+    char *after = read_file(path);
+    assert_string_equal(before, after);
+    free(after);
+    assert_int_equal(count_partials(), 0);
+    /* an interrupted run (SIGTERM mid-way) leaves the old results */
+    snprintf(args, sizeof args,
+             "cd '%s' && { '%s' run examples/paper/sigma5.ini -q --force --set surface.realizations=40 "
+             "-o '%s/keep' 2>'%s/stderr' & pid=$!; sleep 0.4; kill -TERM $pid; wait $pid; echo $? "
+             ">'%s/rc'; }",
+             MFT_SOURCE_DIR, MFT_CLI, tmp_dir, tmp_dir, tmp_dir);
+    assert_int_equal(system(args), 0);
+    snprintf(path, sizeof path, "%s/rc", tmp_dir);
+    char *rc = read_file(path);
+    assert_int_equal(atoi(rc), 1);
+    free(rc);
+    snprintf(path, sizeof path, "%s/stderr", tmp_dir);
+    char *msg = read_file(path);
+    assert_non_null(strstr(msg, "interrupted after"));
+    assert_non_null(strstr(msg, "nothing was written"));
+    free(msg);
+    snprintf(path, sizeof path, "%s/keep/summary.json", tmp_dir);
+    after = read_file(path);
+    assert_string_equal(before, after);
+    free(after);
+    assert_int_equal(count_partials(), 0);
+    /* --force replaces them, as a whole */
+    snprintf(args, sizeof args, "run examples/paper/smooth.ini %s --force --set protocol.max_load='20 mN' "
+             "--set output.probe_load='10 mN' -o '%s/keep'", quick, tmp_dir);
+    assert_int_equal(run_mft(args, out, sizeof out), 0);
+    after = read_file(path);
+    assert_true(strcmp(before, after) != 0);
+    assert_non_null(strstr(after, "0.02"));
+    free(after);
+    free(before);
+    assert_int_equal(count_partials(), 0);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_help_and_version),
@@ -374,6 +450,7 @@ int main(void) {
         cmocka_unit_test(test_bad_scenario),
         cmocka_unit_test(test_run_rough_scenario),
         cmocka_unit_test(test_plot),
+        cmocka_unit_test(test_output_folder_safety),
         cmocka_unit_test(test_paper),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

@@ -162,7 +162,7 @@ mft_status mft_fit_rate_pull_off_N(const mft_fit_rate_setup *setup, double c, do
  * residuals, in the fit's residual unit, to residuals[0..count) when it is not NULL. */
 
 /* JKR: E* and Δγ0 from loads (any sign, above −F0) and contact radii, sphere radius_m.
- * Start: the exact linearisation F/a^(3/2) = (4E*/(3R)) a^(3/2) − (8πΔγ0E*)^(1/2) by linear
+ * Start: the exact linearisation F/a^(3/2) = (4E* / 3R) a^(3/2) − (8πΔγ0E*)^(1/2) by linear
  * least squares (a negative slope, i.e. radii not growing with the load, is an error). */
 mft_status mft_fit_jkr(const double *force_N, const double *contact_radius_m, size_t count,
                        double radius_m, mft_fit_result *out, double *residuals,

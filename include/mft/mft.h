@@ -17,5 +17,6 @@
 #include "mft/run.h"
 #include "mft/plot.h"
 #include "mft/paper.h"
+#include "mft/fit.h"
 
 #endif

@@ -4,7 +4,7 @@
  * For each realization k (seed + k) the surface is built, then for each max_load the lens is
  * loaded once, probed when probe_load is set, and unloaded in every requested mode: elastic
  * once, viscoelastic once per velocity (or per beta when beta is given). Files written into the
- * output folder, each to a temporary name first and renamed into place (summary.json last):
+ * output folder, as a whole (see mft_run_scenario):
  *   summary.json             inputs in SI, reference values, one object per run, statistics
  *   curves/<run>.csv         phase,delta_m,force_N,area_m2,contact_line_m,contacts
  * Thread safety: independent calls on different folders may run concurrently. */
@@ -27,6 +27,7 @@ typedef int (*mft_progress_fn)(size_t done, size_t total, void *user);
 /* Options of a run; zero-initialise and set what you need. */
 typedef struct {
     double muller_tolerance;   /* 0: MFT_MULLER_DEFAULT_TOLERANCE */
+    int force;                 /* replace an output folder that already holds results */
     mft_progress_fn progress;  /* may be NULL */
     void *progress_user;
 } mft_run_options;
@@ -34,9 +35,11 @@ typedef struct {
 /* Number of cycles the scenario asks for: realizations × max_loads × unloadings. */
 size_t mft_run_cycle_count(const mft_scenario *scenario);
 
-/* Runs the study and writes its results into out_dir (created if missing). On failure err
- * says what and where; files already renamed into place stay (each is complete), the summary
- * is not written. */
+/* Runs the study and writes its results into out_dir. out_dir must be absent, empty, or hold
+ * the results of an earlier run (summary.json) — those are replaced only with options->force.
+ * Everything is written into a staging folder beside out_dir (out_dir.partial-XXXXXX) and moved
+ * into place at the end, so a failure, a full disk or an interruption (the progress callback
+ * returning non-zero) leaves out_dir exactly as it was; err then says so. */
 mft_status mft_run_scenario(const mft_scenario *scenario, const char *out_dir,
                             const mft_run_options *options, mft_error *err);
 

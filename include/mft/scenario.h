@@ -112,6 +112,19 @@ mft_status mft_scenario_parse(const char *text, size_t len, const char *name,
 mft_status mft_quantity_parse(const char *text, const char *si_unit, double *value_si,
                               mft_error *err);
 
+/* Writes sc as a complete scenario file at path (atomically: a temporary file renamed into
+ * place), every key of the struct in SI as a bare number with the shortest decimal that reads
+ * back to the same double (at most 17 digits, "C" locale), so that mft_scenario_load gives the
+ * same struct back (except source). Lists are comma-separated; unloading as names; probe_load
+ * only when set; [surface] keys that are 0 ("not given") are left out; the surface file path
+ * is written as stored — already resolved against the original scenario's folder, so a relative
+ * one reads back right only when path is in the current directory (pass an absolute one
+ * otherwise). A value line longer than the reader's limit (197 characters: a long list), or a
+ * file path the INI syntax cannot hold (a newline, " ;" or surrounding spaces), is
+ * MFT_ERR_RANGE and nothing is written. The struct is checked as the reader would (material,
+ * radius, max_load) before anything is written. */
+mft_status mft_scenario_write_ini(const mft_scenario *sc, const char *path, mft_error *err);
+
 
 #ifdef __cplusplus
 }
