@@ -17,7 +17,8 @@ function(mft_add_test name)
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
 endfunction()
 
-foreach(name IN ITEMS test_jkr test_muller test_scenario test_surface test_contact test_cli)
+foreach(name IN ITEMS test_jkr test_muller test_scenario test_surface test_contact test_cli
+                     test_bad_input)
   mft_add_test(${name})
 endforeach()
 
