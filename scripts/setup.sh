@@ -1,13 +1,14 @@
 #!/usr/bin/env bash
 # scripts/setup.sh: install what is missing (Debian 12, as root), build, then
 #   reference  reproduce the paper's figures into results/ (runs, figures, report.md)
-#   test       run the whole test suite (strict warnings as errors, then ASan+UBSan)
+#   test       run the whole test suite (strict warnings as errors, then ASan+UBSan, then
+#              valgrind memcheck)
 # Usage: bash scripts/setup.sh reference|test
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 PACKAGES=(build-essential cmake pkg-config libgsl-dev libinih-dev libcjson-dev
-          libudunits2-dev libcmocka-dev gnuplot-nox)
+          libudunits2-dev libcmocka-dev gnuplot-nox valgrind)
 JOBS=$(nproc 2>/dev/null || echo 2)
 
 install_missing() {
@@ -47,6 +48,8 @@ test)
     echo "setup: the same suite under AddressSanitizer + UndefinedBehaviorSanitizer"
     build build-asan -DMFT_WERROR=ON -DMFT_SANITIZE=ON
     (cd build-asan && ctest --output-on-failure -j "$JOBS")
+    echo "setup: the library's tests and the command under valgrind memcheck"
+    bash tests/valgrind.sh build
     ;;
 *)
     echo "usage: bash scripts/setup.sh reference|test" >&2
