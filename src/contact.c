@@ -354,58 +354,102 @@ static double load_excess(double delta_m, void *vp) {
     return totals_at(lt->c, BRANCH_LOADING, delta_m, lt->limit).F - lt->target_N;
 }
 
-/* First Δ where the equilibrium load reaches target_N. F(Δ) is continuous and increasing
- * between consecutive contact events and steps down at each, so the first crossing is found by
- * walking the event intervals and solving inside the first one that ends above the target. */
+/* A root of load_excess on [lo, hi] (sign change bracketed), by Brent's method. */
+static int brent_root(gsl_root_fsolver *solver, load_target *lt, double lo, double hi, double *x) {
+    gsl_function fn = {load_excess, lt};
+    if (gsl_root_fsolver_set(solver, &fn, lo, hi) != GSL_SUCCESS) return 0;
+    *x = 0.5 * (lo + hi);
+    for (int it = 0; it < ROOT_MAX_ITER; ++it) {
+        if (gsl_root_fsolver_iterate(solver) != GSL_SUCCESS) return 0;
+        *x = gsl_root_fsolver_root(solver);
+        if (gsl_root_test_interval(gsl_root_fsolver_x_lower(solver),
+                                   gsl_root_fsolver_x_upper(solver), 0.0, 1e-15) == GSL_SUCCESS)
+            break;
+    }
+    return 1;
+}
+
+/* Index of the last asperity with g <= x (gaps sorted). */
+static size_t last_touching(const mft_contact *c, double x) {
+    size_t lo = 0, hi = c->count; /* answer in [lo, hi) */
+    while (hi - lo > 1) {
+        const size_t mid = lo + (hi - lo) / 2;
+        if (c->gap_m[mid] <= x)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return lo;
+}
+
+/* First Δ where the equilibrium load reaches target_N.
+ *
+ * F(Δ) increases between contact events and steps down by J_i = 8/9 F0_i when asperity i
+ * jumps in at g_i, so a crossing of the whole function (Brent, O(log) evaluations) may not be
+ * the first. With k the event interval of a crossing, an earlier interval k' < k can only
+ * reach the target if F(g_k) + Σ_{j=k'+1..k} J_j >= target (each interval's right end is
+ * below the next interval's start plus its jump): walking back while that bound allows, and
+ * evaluating exactly only there, finds the first crossing in O(N) evaluations of the load
+ * instead of O(N²) for a scan of every interval. */
 static mft_status first_approach_at_load(const mft_contact *c, double target_N, double *out_m,
                                          mft_error *err) {
     gsl_root_fsolver *solver = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
     if (solver == NULL) return mft__error_set(err, MFT_ERR_NOMEM, "contact: out of memory");
     mft_status status = MFT_OK;
-    for (size_t k = 0; k < c->count; ++k) {
-        load_target lt = {c, k + 1, target_N};
-        const double lo = c->gap_m[k];
-        double hi;
-        if (k + 1 < c->count) {
-            hi = c->gap_m[k + 1];
-            if (!(hi > lo) || load_excess(hi, &lt) < 0.0) continue;
-        } else {
-            /* beyond the last asperity the load grows without bound: bracket by doubling */
-            double step = c->delta0_m[k];
-            hi = lo + step;
-            for (int it = 0; load_excess(hi, &lt) < 0.0; ++it) {
-                if (it > 200 || !isfinite(hi)) {
-                    status = mft__error_set(err, MFT_ERR_NUMERIC,
-                                            "contact: load %g N not reached", target_N);
-                    goto done;
-                }
-                step *= 2.0;
-                hi = lo + step;
-            }
-        }
-        if (load_excess(lo, &lt) >= 0.0) { /* cannot happen after a downward step, but be exact */
-            *out_m = lo;
-            goto done;
-        }
-        gsl_function fn = {load_excess, &lt};
-        if (gsl_root_fsolver_set(solver, &fn, lo, hi) != GSL_SUCCESS) {
-            status = mft__error_set(err, MFT_ERR_NUMERIC, "contact: no bracket for load %g N",
+    load_target all = {c, c->count, target_N};
+    /* a bracket of some crossing: from the first touch, doubling */
+    const double lo = c->gap_m[0];
+    double step = c->delta0_m[0], hi = lo + step;
+    for (int it = 0; load_excess(hi, &all) < 0.0; ++it) {
+        if (it > 400 || !isfinite(hi)) {
+            status = mft__error_set(err, MFT_ERR_NUMERIC, "contact: load %g N not reached",
                                     target_N);
             goto done;
         }
-        double x = 0.5 * (lo + hi);
-        for (int it = 0; it < ROOT_MAX_ITER; ++it) {
-            if (gsl_root_fsolver_iterate(solver) != GSL_SUCCESS) break;
-            x = gsl_root_fsolver_root(solver);
-            if (gsl_root_test_interval(gsl_root_fsolver_x_lower(solver),
-                                       gsl_root_fsolver_x_upper(solver), 0.0, 1e-15) ==
-                GSL_SUCCESS)
-                break;
-        }
-        *out_m = x;
+        step *= 2.0;
+        hi = lo + step;
+    }
+    double x;
+    if (load_excess(lo, &all) >= 0.0) {
+        x = lo;
+    } else if (!brent_root(solver, &all, lo, hi, &x)) {
+        status = mft__error_set(err, MFT_ERR_NUMERIC, "contact: no bracket for load %g N",
+                                target_N);
         goto done;
     }
-    status = mft__error_set(err, MFT_ERR_NUMERIC, "contact: load %g N not reached", target_N);
+    size_t k = last_touching(c, x);
+    /* an earlier crossing? */
+    for (int restart = 1; restart;) {
+        restart = 0;
+        load_target lt = {c, k + 1, target_N};
+        const double F_k = load_excess(c->gap_m[k], &lt) + target_N;
+        double bound = F_k + (8.0 / 9.0) * c->F0_N[k];
+        for (size_t kk = k; kk-- > 0 && bound >= target_N;) {
+            load_target prev = {c, kk + 1, target_N};
+            if (load_excess(c->gap_m[kk + 1], &prev) >= 0.0) {
+                k = kk;
+                restart = 1;
+                break;
+            }
+            bound += (8.0 / 9.0) * c->F0_N[kk];
+        }
+    }
+    /* the crossing inside interval k, with its contacts 0..k */
+    load_target lt = {c, k + 1, target_N};
+    const double a = c->gap_m[k];
+    double b;
+    if (k + 1 < c->count && load_excess(c->gap_m[k + 1], &lt) >= 0.0) {
+        b = c->gap_m[k + 1];
+    } else {
+        b = k + 1 < c->count ? c->gap_m[k + 1] : a + c->delta0_m[k];
+        for (double st = c->delta0_m[k]; load_excess(b, &lt) < 0.0; st *= 2.0) b = a + st;
+    }
+    if (load_excess(a, &lt) >= 0.0)
+        x = a;
+    else if (!brent_root(solver, &lt, a, b, &x))
+        status = mft__error_set(err, MFT_ERR_NUMERIC, "contact: no bracket for load %g N",
+                                target_N);
+    *out_m = x;
 done:
     gsl_root_fsolver_free(solver);
     return status;
@@ -533,7 +577,8 @@ static int compare_desc(const void *pa, const void *pb) {
  * refines it on the continuous total (for elastic unloading a bracket never contains a release,
  * since releases are samples themselves). */
 static void locate_pull_off(const mft_contact *c, enum branch b, const double *xs,
-                            const totals *ts, size_t m, double *F_min, double *x_min) {
+                            const totals *ts, size_t m, int release_samples, double *F_min,
+                            double *x_min) {
     size_t j = 0;
     unload_probe up = {c, b};
     double best = INFINITY;
@@ -544,11 +589,62 @@ static void locate_pull_off(const mft_contact *c, enum branch b, const double *x
         }
     *F_min = best;
     *x_min = xs[j];
+    if (b == BRANCH_ELASTIC && !release_samples) {
+        /* releases are not samples, and the most tensile points are just before a release:
+         * around each of the lowest local minima of the samples, zoom in (32 sub-samples a
+         * level) until the bracket holds few releases, then evaluate every one of them */
+        enum { ZOOM = 32, STARTS = 4 };
+        size_t starts[STARTS], n_starts = 0;
+        for (size_t pass = 0; pass < STARTS; ++pass) {
+            size_t best_k = m;
+            for (size_t k = 0; k < m; ++k) {
+                const int local = (k == 0 || ts[k].F <= ts[k - 1].F) &&
+                                  (k + 1 == m || ts[k].F <= ts[k + 1].F);
+                int taken = 0;
+                for (size_t q = 0; q < n_starts; ++q) taken |= starts[q] == k;
+                if (local && !taken && (best_k == m || ts[k].F < ts[best_k].F)) best_k = k;
+            }
+            if (best_k < m) starts[n_starts++] = best_k;
+        }
+        for (size_t q = 0; q < n_starts; ++q) {
+            double lo = xs[starts[q] + 1 < m ? starts[q] + 1 : m - 1];
+            double hi = xs[starts[q] > 0 ? starts[q] - 1 : 0];
+            for (int level = 0; level < 64; ++level) {
+                size_t inside = 0;
+                for (size_t i = 0; i < c->active; ++i)
+                    inside += c->release_m[i] >= lo && c->release_m[i] <= hi;
+                if (inside <= ZOOM) {
+                    for (size_t i = 0; i < c->active; ++i) {
+                        const double x = c->release_m[i];
+                        if (x < lo || x > hi) continue;
+                        const double F = unload_force(x, &up);
+                        if (F < *F_min) {
+                            *F_min = F;
+                            *x_min = x;
+                        }
+                    }
+                    break;
+                }
+                double F_best = INFINITY, x_best = lo;
+                for (int z = 0; z <= ZOOM; ++z) {
+                    const double x = lo + (hi - lo) * z / ZOOM;
+                    const double F = unload_force(x, &up);
+                    if (F < F_best) {
+                        F_best = F;
+                        x_best = x;
+                    }
+                }
+                const double w = (hi - lo) / ZOOM;
+                lo = fmax(lo, x_best - w);
+                hi = fmin(hi, x_best + w);
+            }
+        }
+    }
     if (j == 0 || j + 1 >= m) return;
     /* xs descending: bracket [xs[j+1], xs[j-1]] around xs[j] */
     const double lo = xs[j + 1], hi = xs[j - 1];
     const double F_lo = ts[j + 1].F, F_hi = ts[j - 1].F;
-    if (b == BRANCH_ELASTIC) {
+    if (b == BRANCH_ELASTIC && release_samples) {
         /* a release at xs[j] or xs[j+1] makes the total jump there: minimise only above it */
         for (size_t i = 0; i < c->active; ++i)
             if (c->release_m[i] > lo && c->release_m[i] <= xs[j]) return;
@@ -566,7 +662,7 @@ static void locate_pull_off(const mft_contact *c, enum branch b, const double *x
                 break;
         }
         const double x = gsl_min_fminimizer_x_minimum(fm), F = unload_force(x, &up);
-        if (F < best) {
+        if (F < *F_min) {
             *F_min = F;
             *x_min = x;
         }
@@ -647,7 +743,10 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
     c->mode = mode;
     c->unloaded = 1;
 
-    /* samples: uniform in Δ from Δ_max to the last release, plus every elastic release */
+    /* samples: uniform in Δ from Δ_max to the last release, plus every elastic release while
+     * there are no more releases than samples (beyond that each jump is a small fraction of the
+     * total, and sampling every release would cost O(N²)) */
+    const int release_samples = !visco && c->active <= c->curve_points;
     const size_t P = c->curve_points;
     size_t m = 0;
     for (size_t j = 0; j < P; ++j) {
@@ -655,14 +754,14 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
                                       : delta_max - (delta_max - delta_end) * (double)j /
                                                         (double)(P - 1);
     }
-    if (!visco)
+    if (release_samples)
         for (size_t i = 0; i < c->active; ++i) c->sample_m[m++] = c->release_m[i];
     qsort(c->sample_m, m, sizeof(double), compare_desc);
 
     totals_at_samples(c, b, c->sample_m, m, c->sample_totals);
     gsl_error_handler_t *old = gsl_set_error_handler_off();
     double F_min, x_min;
-    locate_pull_off(c, b, c->sample_m, c->sample_totals, m, &F_min, &x_min);
+    locate_pull_off(c, b, c->sample_m, c->sample_totals, m, release_samples, &F_min, &x_min);
     gsl_set_error_handler(old);
     r.pull_off_N = -F_min;
     r.delta_at_pull_off_m = x_min;
@@ -678,7 +777,7 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
             pull_off_written = 1;
         }
         curve_push(cb, x, c->sample_totals[k]);
-        if (!visco) {
+        if (release_samples) {
             /* just below a release: same Δ without the released contacts */
             int releases = 0;
             for (size_t i = 0; i < c->active; ++i) releases |= c->release_m[i] == x;

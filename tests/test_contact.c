@@ -351,6 +351,28 @@ static void test_rough_pull_off_is_the_minimum(void **state) {
     mft_surface_free(s);
 }
 
+/* With more contacts than curve points the releases are not samples; the elastic pull-off
+ * (just before some release) must come out the same as when every release is sampled. */
+static void test_elastic_pull_off_without_release_samples(void **state) {
+    (void)state;
+    mft_surface *s = paper_random(6e-3, 11);
+    mft_error err = {0};
+    double po[2];
+    const size_t points[] = {20, 2000};
+    for (int k = 0; k < 2; ++k) {
+        mft_contact *c = mft_contact_create(s, &PAPER, R_LENS, points[k], &err);
+        mft_loading_result L;
+        mft_unloading_result U;
+        assert_int_equal(mft_contact_load(c, F_MAX, &L, &err), MFT_OK);
+        assert_true(k == 1 || L.contacts_at_max > points[k]);
+        assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_ELASTIC, NAN, 0.0, &U, &err), MFT_OK);
+        po[k] = U.pull_off_N;
+        mft_contact_free(c);
+    }
+    assert_rel(po[0], po[1], 1e-9, "elastic pull-off, releases sampled or not");
+    mft_surface_free(s);
+}
+
 /* Pull-off and hysteresis do not move when the curves are sampled more finely, and converge
  * as the integration tolerance is tightened. */
 static void test_rough_results_converge(void **state) {
@@ -435,6 +457,7 @@ int main(void) {
         cmocka_unit_test(test_rough_loading_and_elastic_hysteresis),
         cmocka_unit_test(test_rough_pull_off_is_the_minimum),
         cmocka_unit_test(test_rough_results_converge),
+        cmocka_unit_test(test_elastic_pull_off_without_release_samples),
         cmocka_unit_test(test_bad_calls),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
