@@ -34,7 +34,7 @@ endif()
 
 set(MFT_SOURCES
   src/status.c src/material.c src/jkr.c src/muller.c src/scenario.c
-  src/surface.c src/contact.c src/output.c src/run.c src/plot.c src/paper.c)
+  src/surface.c src/contact.c src/output.c src/run.c src/plot.c src/paper.c src/fit.c)
 
 # One object library, two archives: static and shared from the same compiled code.
 add_library(mft_objects OBJECT ${MFT_SOURCES})
@@ -66,7 +66,7 @@ set_target_properties(mft_shared PROPERTIES VERSION ${PROJECT_VERSION}
                       SOVERSION ${PROJECT_VERSION_MAJOR})
 
 add_executable(mft_cli app/main.c app/options.c app/gnuplot.c app/cmd_run.c app/cmd_surface.c
-  app/cmd_plot.c app/cmd_paper.c)
+  app/cmd_plot.c app/cmd_paper.c app/cmd_fit.c)
 set_target_properties(mft_cli PROPERTIES OUTPUT_NAME mft)
 target_compile_options(mft_cli PRIVATE ${MFT_WARNINGS})
 target_compile_definitions(mft_cli PRIVATE _POSIX_C_SOURCE=200809L

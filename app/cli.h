@@ -14,6 +14,7 @@ int cmd_run(int argc, char **argv);
 int cmd_surface(int argc, char **argv);
 int cmd_plot(int argc, char **argv);
 int cmd_paper(int argc, char **argv);
+int cmd_fit(int argc, char **argv);
 
 /* Renders written figure scripts with gnuplot, one line per figure on stderr unless quiet;
  * EXIT_OK or EXIT_FAILURE_RUN after printing why (gnuplot missing or failing). */

@@ -35,6 +35,8 @@ static void usage(FILE *out) {
             "                 write the asperity CSV a scenario's realization would use\n"
             "  plot DIR...    draw the figures of run folders (PNG and PDF, gnuplot)\n"
             "  paper [-o DIR] reproduce the paper's figures: runs, figures, DIR/report.md\n"
+            "  fit jkr|gent-schultz|rate DATA.csv ...\n"
+            "                 fit E* and the work of adhesion, or c and n, to measurements\n"
             "\n"
             "Options:\n"
             "  -h, --help     show this help (mft COMMAND --help for a command's)\n"
@@ -62,6 +64,7 @@ int main(int argc, char **argv) {
     if (strcmp(cmd, "surface") == 0) return cmd_surface(argc - 1, argv + 1);
     if (strcmp(cmd, "plot") == 0) return cmd_plot(argc - 1, argv + 1);
     if (strcmp(cmd, "paper") == 0) return cmd_paper(argc - 1, argv + 1);
+    if (strcmp(cmd, "fit") == 0) return cmd_fit(argc - 1, argv + 1);
     cli_error("unknown command '%s' (try 'mft --help')", cmd);
     return EXIT_USAGE;
 }

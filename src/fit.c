@@ -42,9 +42,10 @@
 #include "mft/material.h"
 #include "mft/muller.h"
 
-/* Residual of every point at a trial point outside the model's domain (see the top). Far above
- * any residual of a meaningful fit (relative or logarithmic residuals of order 1 at worst). */
-#define BARRIER_RESIDUAL 1e6
+/* Residual of every point at a trial point outside the model's domain (see the top): above any
+ * residual a fit can have (GSL rejects a trial whose |f| is not below the current one), while
+ * |f|² stays finite for any number of points (dnrm2 scales). */
+#define BARRIER_RESIDUAL 1e100
 /* Iteration limits. Analytic fits converge in a handful of iterations from their linearised
  * starts; the rate fit from a start a factor 3 off in c takes a few tens. */
 #define MAX_ITERATIONS 500
@@ -241,6 +242,14 @@ static int data_push(mft_fit_data *d, double x, double y, size_t line) {
     return 1;
 }
 
+/* Shortest %g form of v that reads back to v (messages quote data values exactly). */
+static void format_shortest(double v, char *buf, size_t size) {
+    for (int prec = 1; prec <= 17; ++prec) {
+        snprintf(buf, size, "%.*g", prec, v);
+        if (strtod(buf, NULL) == v) return;
+    }
+}
+
 typedef struct {
     double x;
     size_t index;
@@ -369,10 +378,12 @@ static mft_fit_data *read_csv(FILE *f, const char *path, const char *x_name, con
         goto fail;
     }
     if (dup > 0) {
+        char xs[32];
+        format_shortest(d->x[j], xs, sizeof xs);
         mft__error_set(err, MFT_ERR_PARSE,
-                       "%s:%zu: duplicate row: %s = %.17g is also at line %zu (average the "
+                       "%s:%zu: duplicate row: %s = %s is also at line %zu (average the "
                        "repeated measurements or drop one)",
-                       path, d->line[j], x_name, d->x[j], d->line[i]);
+                       path, d->line[j], x_name, xs, d->line[i]);
         goto fail;
     }
     if (d->count < min_points) {
@@ -610,8 +621,9 @@ static mft_status fit_solve(const fit_problem *pb, const double *x0, double *res
             st = mft__error_set(err, MFT_ERR_NOCONV,
                                 "%s: did not converge after %zu iterations: the best fit lies "
                                 "beyond the edge of the model's domain (%s); last point %s, "
-                                "rms residual %.3g",
-                                pb->name, iterations, common->outside_why, where, m.rms);
+                                "rms residual %.3g: the data do not follow the model (%s)",
+                                pb->name, iterations, common->outside_why, where, m.rms,
+                                pb->hint);
         } else {
             st = mft__error_set(err, MFT_ERR_NOCONV,
                                 "%s: did not converge after %zu iterations (%s; gradient "
@@ -686,10 +698,13 @@ static mft_status fill_result(const char *name, const fit_solution *sol, size_t 
             !(out->value[i] >= MFT_FIT_N_MIN && out->value[i] <= 1.0))
             return mft__error_set(
                 err, MFT_ERR_RANGE,
-                "%s: the fitted n = %.6g is outside [%g, 1] (the Gent-Schultz exponent is in "
-                "(0, 1]; n -> 0 means G does not depend on the velocity): the data do not "
-                "follow the model",
-                name, out->value[i], MFT_FIT_N_MIN);
+                "%s: the fitted n = %.6g is outside [%g, 1], the physical range of the "
+                "Gent-Schultz exponent (%s): the data do not follow the model",
+                name, out->value[i], MFT_FIT_N_MIN,
+                out->value[i] > 1.0 ? "n > 1: the dissipation grows faster than v"
+                : out->value[i] < -MFT_FIT_N_MIN
+                    ? "n < 0: the dissipation decreases with the velocity"
+                    : "n -> 0: no rate dependence");
     }
     /* after the range checks, which say more about data that do not fit the model */
     MFT__RETURN_IF(sol->singular, err, MFT_ERR_NUMERIC,
@@ -735,9 +750,13 @@ static mft_status check_points(const char *name, const char *x_name, const char 
     size_t a = 0, b = 0;
     const int dup = find_duplicate(x, count, &a, &b);
     MFT__RETURN_IF(dup < 0, err, MFT_ERR_NOMEM, "%s: out of memory", name);
-    MFT__RETURN_IF(dup > 0, err, MFT_ERR_INVALID,
-                   "%s: points %zu and %zu have the same %s = %.17g (duplicate rows)", name,
-                   a + 1, b + 1, x_name, x[a]);
+    if (dup > 0) {
+        char xs[32];
+        format_shortest(x[a], xs, sizeof xs);
+        return mft__error_set(err, MFT_ERR_INVALID,
+                              "%s: points %zu and %zu have the same %s = %s (duplicate rows)",
+                              name, a + 1, b + 1, x_name, xs);
+    }
     return MFT_OK;
 }
 
@@ -918,10 +937,9 @@ static void gs_describe(const gsl_vector *x, const void *vctx, char *buf, size_t
                  exp(gsl_vector_get(x, 0)), gsl_vector_get(x, 1), exp(gsl_vector_get(x, 2)));
 }
 
-/* t_i = c v_i^n for every point into t; 0 (domain marked) when one is not finite, or when Δγ0
- * is fitted and the largest is below MFT_FIT_VISCOUS_MIN. */
-static int gs_terms(gs_ctx *c, const gsl_vector *x, double *t_max_out, size_t i_only,
-                    double *t_i) {
+/* Whether x is inside the domain: every c v_i^n finite and, when Δγ0 is fitted, the largest at
+ * least MFT_FIT_VISCOUS_MIN (below that G does not depend on v and c, n are meaningless). */
+static int gs_inside(gs_ctx *c, const gsl_vector *x) {
     const double lc = gsl_vector_get(x, 0), n = gsl_vector_get(x, 1);
     double t_max = 0.0;
     for (size_t i = 0; i < c->n; ++i) {
@@ -931,7 +949,6 @@ static int gs_terms(gs_ctx *c, const gsl_vector *x, double *t_max_out, size_t i_
             return 0;
         }
         t_max = fmax(t_max, t);
-        if (i == i_only) *t_i = t;
     }
     if (c->dg_fixed == 0.0 && t_max < MFT_FIT_VISCOUS_MIN) {
         mark_outside(&c->common,
@@ -940,7 +957,6 @@ static int gs_terms(gs_ctx *c, const gsl_vector *x, double *t_max_out, size_t i_
                      MFT_FIT_VISCOUS_MIN);
         return 0;
     }
-    *t_max_out = t_max;
     return 1;
 }
 
@@ -948,8 +964,7 @@ static int gs_f(const gsl_vector *x, void *vctx, gsl_vector *f) {
     gs_ctx *c = vctx;
     c->common.evaluations++;
     c->common.outside = 0;
-    double t_max = 0.0, unused = 0.0;
-    if (!gs_terms(c, x, &t_max, (size_t)-1, &unused)) {
+    if (!gs_inside(c, x)) {
         fill_barrier(f);
         return GSL_SUCCESS;
     }

@@ -18,7 +18,7 @@ function(mft_add_test name)
 endfunction()
 
 foreach(name IN ITEMS test_jkr test_muller test_scenario test_surface test_contact test_cli
-                     test_bad_input test_extremes)
+                     test_bad_input test_extremes test_fit test_fit_cli)
   mft_add_test(${name})
 endforeach()
 

@@ -35,8 +35,10 @@
  * Jacobian (the data cannot tell the parameters apart) is MFT_ERR_NUMERIC; a fitted n outside
  * [MFT_FIT_N_MIN, 1] is MFT_ERR_RANGE.
  *
- * All functions are reentrant; nothing is printed. On failure *out is unspecified and err says
- * why. Data arrays are read-only and are not kept. */
+ * All functions are reentrant and keep no state; nothing is printed. Like mft_muller_path_solve
+ * they turn GSL's error handler off during a fit and restore it afterwards (GSL's handler is
+ * process-wide: the application should turn it off once, as the mft command does). On failure
+ * *out is unspecified and err says why. Data arrays are read-only and are not kept. */
 #ifndef MFT_FIT_H
 #define MFT_FIT_H
 
@@ -62,7 +64,8 @@ extern "C" {
  * comes out to about this, so an exact data set is recovered to roughly this divided by the
  * sensitivity of the pull-off to the parameters (1e-9 relative or better in the tests). */
 #define MFT_FIT_RATE_DEFAULT_TOLERANCE 1e-12
-/* Central-difference step of the rate fit's Jacobian, in ln c and in n (relative to n). */
+/* Central-difference step of the rate fit's Jacobian: this in ln c, this × max(n, 0.1) in n
+ * (one-sided at the edge n = 1). */
 #define MFT_FIT_RATE_FD_STEP 1e-5
 
 /* Which material parameter a fitted value is. */
@@ -177,9 +180,10 @@ mft_status mft_fit_gent_schultz(const double *velocity_m_s, const double *G_J_m2
                                 double *residuals, mft_error *err);
 
 /* Rate: c and n from imposed velocities and pull-off forces, starting from the setup's c and n
- * (which must be valid: c > 0, n in (0, 1]). Every pull-off below the elastic JKR value F0 is
- * an error (the model's pull-off is at least F0 at any rate). Cost: a few hundred Muller paths
- * per data point (about 0.2 ms each). */
+ * (which must be valid, c > 0 and n in (0, 1], and put every point inside the domain). Data
+ * whose pull-offs are all below the elastic JKR value F0 are an error (the model's pull-off
+ * exceeds F0 at any rate: E*, Δγ0 or R_L must be wrong). Cost: about a hundred Muller paths per
+ * data point (about 0.2 ms each) from a start a factor 3 off. */
 mft_status mft_fit_rate(const double *velocity_m_s, const double *pull_off_N, size_t count,
                         const mft_fit_rate_setup *setup, mft_fit_result *out, double *residuals,
                         mft_error *err);
