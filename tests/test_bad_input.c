@@ -47,6 +47,9 @@ static const char *const BASE[] = {
 };
 #define BASE_LINES (sizeof BASE / sizeof BASE[0])
 
+/* binary garbage with NUL bytes inside: written by its size, not up to the first NUL */
+static const char GARBAGE[] = "\x7f" "ELF\x02\x01\x01\x00\x00\x00\xff\xfe garbage";
+
 typedef struct {
     const char *name;
     const char *replace; /* "key = value" replacing the line starting with "key " (or NULL) */
@@ -61,7 +64,7 @@ typedef struct {
 #define SC "run '%S' -o '%T/out'"
 static const bad_case CASES[] = {
     {"truncated file", NULL, NULL, "[material]\nreduced_modulus = 0.83 MPa\nwork_of_adh", NULL, SC, 1, {"scenario.ini:3", "work_of_adh"}},
-    {"binary garbage", NULL, NULL, "\x7f" "ELF\x02\x01\x01\x00\x00\x00\xff\xfe garbage", NULL, SC, 1, {"scenario.ini:1"}},
+    {"binary garbage", NULL, NULL, GARBAGE, NULL, SC, 1, {"scenario.ini:1"}},
     {"empty file", NULL, NULL, "", NULL, SC, 1, {"scenario.ini", "missing required key"}},
     {"missing section", NULL, NULL, "[indenter]\nradius = 70 mm\n[protocol]\nmax_load = 5 mN\nunloading = elastic\n", NULL, SC, 1, {"missing required keys [material] reduced_modulus"}},
     {"duplicate key", NULL, "[output]\ncurve_points = 100", NULL, NULL, SC, 1, {"scenario.ini:24", "appears twice"}},
@@ -145,8 +148,7 @@ static void write_text(const char *path, const char *text, size_t len) {
  * appended. */
 static void write_scenario(const bad_case *c, const char *path) {
     if (c->raw) {
-        /* the garbage case carries a NUL: write its bytes up to the literal's end */
-        const size_t len = strcmp(c->name, "binary garbage") == 0 ? 24 : strlen(c->raw);
+        const size_t len = c->raw == GARBAGE ? sizeof GARBAGE - 1 : strlen(c->raw);
         write_text(path, c->raw, len);
         return;
     }
