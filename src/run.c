@@ -169,6 +169,7 @@ static cJSON *scenario_json(const mft_scenario *sc) {
     else
         cJSON_AddNullToObject(o, "probe_load_N");
     cJSON_AddNumberToObject(o, "curve_points", (double)sc->output.curve_points);
+    cJSON_AddBoolToObject(o, "write_surfaces", sc->output.write_surfaces);
     return s;
 }
 
@@ -436,7 +437,7 @@ mft_status mft_run_scenario(const mft_scenario *sc, const char *out_dir,
     snprintf(curves_dir, sizeof curves_dir, "%s/curves", staging);
     snprintf(surfaces_dir, sizeof surfaces_dir, "%s/surfaces", staging);
     status = mft__make_dirs(curves_dir, err);
-    if (status == MFT_OK) status = mft__make_dirs(surfaces_dir, err);
+    if (status == MFT_OK && sc->output.write_surfaces) status = mft__make_dirs(surfaces_dir, err);
 
     int bad = 0;
     size_t done = 0;
@@ -465,7 +466,9 @@ mft_status mft_run_scenario(const mft_scenario *sc, const char *out_dir,
             goto done;
         }
         snprintf(path, sizeof path, "%s/r%u.csv", surfaces_dir, k);
-        if ((status = mft_surface_write_csv(surface, path, err)) != MFT_OK) goto done;
+        if (sc->output.write_surfaces &&
+            (status = mft_surface_write_csv(surface, path, err)) != MFT_OK)
+            goto done;
         contact = mft_contact_create(surface, &sc->material, sc->indenter_radius_m,
                                      sc->output.curve_points, err);
         if (contact == NULL) {

@@ -106,6 +106,7 @@ typedef enum {
     K_UNLOADING,
     K_PROBE_LOAD,
     K_CURVE_POINTS,
+    K_WRITE_SURFACES,
     KEY_COUNT
 } key_id;
 
@@ -116,7 +117,8 @@ typedef enum {
     V_INTEGER,  /* decimal digits only, in [int_min, int_max] */
     V_KIND,     /* smooth | lattice | random | file */
     V_PATH,     /* a file path, resolved against the scenario's folder */
-    V_UNLOADING /* comma-separated elastic | viscoelastic */
+    V_UNLOADING, /* comma-separated elastic | viscoelastic */
+    V_BOOL       /* true | false */
 } value_type;
 
 typedef enum {
@@ -163,6 +165,7 @@ static const key_spec keys[KEY_COUNT] = {
     [K_PROBE_LOAD] = {SEC_OUTPUT, "probe_load", V_QUANTITY, "N", R_POSITIVE, 0, 0, 0},
     [K_CURVE_POINTS] = {SEC_OUTPUT, "curve_points", V_INTEGER, NULL, R_ANY, CURVE_POINTS_MIN,
                         CURVE_POINTS_MAX, 0},
+    [K_WRITE_SURFACES] = {SEC_OUTPUT, "write_surfaces", V_BOOL, NULL, R_ANY, 0, 0, 0},
 };
 
 /* Keys a surface kind needs besides itself (the others in [surface] are checked and ignored). */
@@ -864,6 +867,20 @@ static mft_status assign_value(parse_ctx *ctx, key_id k, const char *value, char
     case V_KIND: return assign_kind(ctx, value, why, why_size);
     case V_PATH: return assign_path(ctx, value, why, why_size);
     case V_UNLOADING: return assign_unloading(ctx, value, why, why_size);
+    case V_BOOL: {
+        size_t len = strlen(value);
+        const char *v = trim_span(value, &len);
+        if (span_equals(v, len, "true")) {
+            out->output.write_surfaces = 1;
+            return MFT_OK;
+        }
+        if (span_equals(v, len, "false")) {
+            out->output.write_surfaces = 0;
+            return MFT_OK;
+        }
+        why_set(why, why_size, "must be true or false");
+        return MFT_ERR_PARSE;
+    }
     }
     return MFT_ERR_INVALID;
 }
@@ -1148,6 +1165,7 @@ static void set_defaults(mft_scenario *out) {
     out->protocol.velocity_factor = VELOCITY_FACTOR_DEFAULT;
     out->protocol.unloading = MFT_UNLOADING_ELASTIC | MFT_UNLOADING_VISCOELASTIC;
     out->output.curve_points = CURVE_POINTS_DEFAULT;
+    out->output.write_surfaces = 1;
 }
 
 /* The common part of load and parse: INI, overrides, final checks, under the C locale. */
@@ -1462,6 +1480,7 @@ mft_status mft_scenario_write_ini(const mft_scenario *sc, const char *path, mft_
     if (sc->output.has_probe_load)
         ini_number(&w, "output", "probe_load", sc->output.probe_load_N);
     mft__text_appendf(&w.text, "curve_points = %zu\n", sc->output.curve_points);
+    mft__text_appendf(&w.text, "write_surfaces = %s\n", sc->output.write_surfaces ? "true" : "false");
 
     uselocale(previous);
     freelocale(c_locale);

@@ -145,6 +145,20 @@ static void test_defaults(void **state) {
     assert_int_equal(s.protocol.unloading, MFT_UNLOADING_ELASTIC | MFT_UNLOADING_VISCOELASTIC);
     assert_int_equal(s.output.has_probe_load, 0);
     assert_int_equal(s.output.curve_points, 1000);
+    assert_int_equal(s.output.write_surfaces, 1);
+    /* write_surfaces takes true or false, nothing else */
+    const char *off[] = {"output.write_surfaces=false"};
+    parse_ok(minimal_text, off, 1, &s);
+    assert_int_equal(s.output.write_surfaces, 0);
+    const char *on[] = {"output.write_surfaces=false", "output.write_surfaces=true"};
+    parse_ok(minimal_text, on, 2, &s);
+    assert_int_equal(s.output.write_surfaces, 1);
+    const char *bad[] = {"output.write_surfaces=yes"};
+    mft_error err = {0};
+    assert_int_equal(mft_scenario_parse(minimal_text, strlen(minimal_text), "m.ini", NULL, bad, 1,
+                                        &s, &err),
+                     MFT_ERR_PARSE);
+    assert_non_null(strstr(err.message, "must be true or false"));
 }
 
 /* radius_max defaults to radius_min when only radius_min is given. */

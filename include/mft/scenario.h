@@ -15,7 +15,8 @@
  *   [protocol]  max_load (N, list, required), velocity (m/s, list, imposed), velocity_factor
  *               (default 1), beta (list, dimensionless; overrides velocity),
  *               unloading (list of elastic | viscoelastic, default both)
- *   [output]    probe_load (N, optional), curve_points (default 1000)
+ *   [output]    probe_load (N, optional), curve_points (default 1000),
+ *               write_surfaces (true | false, default true)
  *
  * Syntax: inih's, with ';' or '#' comment lines, inline "; comment" after whitespace, and
  * "key = value" or "key: value". Leading whitespace is ignored, so INI continuation lines are
@@ -78,6 +79,7 @@ typedef struct {
         int has_probe_load;
         double probe_load_N;
         size_t curve_points; /* default 1000, in [10, 10^7] */
+        int write_surfaces;  /* default 1: DIR/surfaces/r<k>.csv for every realization */
     } output;
 } mft_scenario;
 
