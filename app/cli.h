@@ -34,8 +34,9 @@ typedef struct {
     int quiet;
     int allow_realization; /* set by the caller before parsing */
     unsigned realization;
-    int allow_force; /* set by the caller before parsing */
+    int allow_force; /* set by the caller before parsing: --force and --tolerance */
     int force;
+    double tolerance; /* Muller integration tolerance, 0 = the library's default */
 } cli_scenario_args;
 
 /* Parses argv[1..argc) (argv[0] is the command's name); returns EXIT_OK, CLI_HELP after

@@ -27,6 +27,8 @@ static void usage(FILE *out) {
             "                      (repeatable; applied after the file, in order)\n"
             "  --force             replace the results of an earlier run in DIR (refused\n"
             "                      otherwise)\n"
+            "  --tolerance TOL     relative tolerance of the Muller integrations (default\n"
+            "                      1e-11; 1e-13 is the benchmarks' reference mode)\n"
             "  -q, --quiet         no progress on standard error\n"
             "  -h, --help          show this help\n"
             "\n"
@@ -94,8 +96,10 @@ int cmd_run(int argc, char **argv) {
     progress_state ps = {args.quiet, {0, 0}, {0, 0}};
     clock_gettime(CLOCK_MONOTONIC, &ps.start);
     ps.last = ps.start;
-    const mft_run_options opts = {
-        .force = args.force, .progress = report_progress, .progress_user = &ps};
+    const mft_run_options opts = {.muller_tolerance = args.tolerance,
+                                  .force = args.force,
+                                  .progress = report_progress,
+                                  .progress_user = &ps};
     const mft_status st = mft_run_scenario(sc, out_dir, &opts, &err);
     free(sc);
     if (st != MFT_OK) {

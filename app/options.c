@@ -1,5 +1,6 @@
 /* app/options.c: the options shared by the commands that read a scenario. */
 #include <signal.h>
+#include <stdlib.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -37,6 +38,13 @@ int cli_parse_scenario_args(int argc, char **argv, const char *command, cli_scen
             out->quiet = 1;
         } else if (strcmp(a, "--force") == 0 && out->allow_force) {
             out->force = 1;
+        } else if (strcmp(a, "--tolerance") == 0 && out->allow_force) {
+            char *end = NULL;
+            out->tolerance = ++i < argc ? strtod(argv[i], &end) : 0.0;
+            if (end == NULL || *end != '\0' || !(out->tolerance >= 1e-14 && out->tolerance <= 1e-3)) {
+                cli_error("%s: --tolerance needs a number in [1e-14, 1e-3]", command);
+                return EXIT_USAGE;
+            }
         } else if (strcmp(a, "--realization") == 0 && out->allow_realization) {
             if (++i >= argc || cli_parse_unsigned(argv[i], &out->realization) != 0) {
                 cli_error("%s: --realization needs a non-negative integer", command);

@@ -50,7 +50,21 @@ enum phase { PHASE_D = 0, PHASE_A = 1 };
 
 typedef struct {
     double n, inv_n, K;
+    int int_exponent; /* 1/n when it is a small integer (n = 1, 1/2, 1/4, ...), else 0 */
 } rate_params;
+
+/* x^e for e = 1/n or 1/n − 1: repeated multiplication when 1/n is a small integer (the paper's
+ * n = 0.25), else pow — the power is most of the cost of a right-hand side. Same value either
+ * way to rounding; the choice depends only on n, so results do not depend on anything else. */
+static double rate_power(const rate_params *p, double x, int minus_one) {
+    if (p->int_exponent > 0) {
+        const int e = p->int_exponent - minus_one;
+        double r = 1.0;
+        for (int k = 0; k < e; ++k) r *= x;
+        return r;
+    }
+    return pow(x, minus_one ? p->inv_n - 1.0 : p->inv_n);
+}
 
 struct mft_muller_path {
     /* nodes, from the start to detachment */
@@ -93,8 +107,8 @@ static void rate_q(const rate_params *p, double a, double d, double *q, double *
     }
     const double D = t * t - 4.0 * a;
     const double g = D / (9.0 * a), abs_g = fabs(g);
-    const double dq_dg = p->K * p->inv_n * pow(abs_g, p->inv_n - 1.0); /* finite for n <= 1 */
-    const double magnitude = p->K * pow(abs_g, p->inv_n);
+    const double dq_dg = p->K * p->inv_n * rate_power(p, abs_g, 1); /* finite for n <= 1 */
+    const double magnitude = p->K * rate_power(p, abs_g, 0);
     *q = g >= 0.0 ? magnitude : -magnitude;
     const double g_a = (12.0 * a * t - 4.0) / (9.0 * a) - g / a;
     const double g_d = -2.0 * t / (9.0 * a);
@@ -109,9 +123,9 @@ static int rate_p(const rate_params *p, double a, double d, double *pv, double *
     if (!(D > 0.0) || !(t > 0.0) || a < 0.0) return 0;
     const double D_a = 12.0 * a * t - 4.0;
     const double D_d = -2.0 * t;
-    *pv = pow(9.0 * a / D, p->inv_n) / p->K;
+    *pv = rate_power(p, 9.0 * a / D, 0) / p->K;
     /* p/ā = (1/K)(9/D)^(1/n) ā^(1/n − 1): finite at ā = 0 */
-    const double p_over_a = pow(9.0 / D, p->inv_n) * pow(a, p->inv_n - 1.0) / p->K;
+    const double p_over_a = rate_power(p, 9.0 / D, 0) * rate_power(p, a, 1) / p->K;
     *p_a = p->inv_n * (p_over_a - *pv * D_a / D);
     *p_d = -p->inv_n * *pv * D_d / D;
     return 1;
@@ -278,6 +292,21 @@ static double hermite5(double x0, double x1, double y0, double dy0, double ddy0,
     const double h5 = 0.5 * (s3 - 2.0 * s4 + s5);
     return y0 * h0 + h * dy0 * h1 + h * h * ddy0 * h2 + y1 * h3 + h * dy1 * h4 +
            h * h * ddy1 * h5;
+}
+
+/* Its derivative d/dx. */
+static double hermite5_slope(double x0, double x1, double y0, double dy0, double ddy0, double y1,
+                             double dy1, double ddy1, double x) {
+    const double h = x1 - x0, s = (x - x0) / h;
+    const double s2 = s * s, s3 = s2 * s, s4 = s3 * s;
+    const double d0 = -30.0 * s2 + 60.0 * s3 - 30.0 * s4;
+    const double d1 = 1.0 - 18.0 * s2 + 32.0 * s3 - 15.0 * s4;
+    const double d2 = 0.5 * (2.0 * s - 9.0 * s2 + 12.0 * s3 - 5.0 * s4);
+    const double d4 = -12.0 * s2 + 28.0 * s3 - 15.0 * s4;
+    const double d5 = 0.5 * (3.0 * s2 - 8.0 * s3 + 5.0 * s4);
+    return (y0 * d0 + h * dy0 * d1 + h * h * ddy0 * d2 - y1 * d0 + h * dy1 * d4 +
+            h * h * ddy1 * d5) /
+           h;
 }
 
 /* How well the interval ending at the last node is interpolated: the quintic Hermite
@@ -603,7 +632,9 @@ mft_status mft_muller_path_solve(mft_muller_path *path, double n, double K, doub
                          tol);
 
     gsl_error_handler_t *old_handler = gsl_set_error_handler_off();
-    path->params = (rate_params){n, 1.0 / n, K};
+    const double inv_n = 1.0 / n;
+    const int int_exponent = inv_n == floor(inv_n) && inv_n <= 16.0 ? (int)inv_n : 0;
+    path->params = (rate_params){n, inv_n, K, int_exponent};
     /* Relaxation rate onto the JKR branch, |∂q/∂ā| ~ K^n/n on the slow manifold: beyond
      * STIFF_RATE an explicit stepper would be limited by stability, not accuracy. */
     path->stiff = pow(K, n) / n > STIFF_RATE;
@@ -720,31 +751,31 @@ double mft__path_view_a_bar_hint(const mft__path_view *path, double delta_bar, s
     if (k + 1 <= path->switch_index)
         return hermite5(path->d[k], path->d[k + 1], path->a[k], path->da[k], path->d2a[k],
                         path->a[k + 1], path->da[k + 1], path->d2a[k + 1], delta_bar);
-    /* phase A interval: δ̄(ā) is the interpolant; invert it by safeguarded regula falsi
-     * (Illinois), δ̄ increasing in ā on [a[k+1], a[k]]. */
-    double a_lo = path->a[k + 1], a_hi = path->a[k];
-    double f_lo = path->d[k + 1] - delta_bar, f_hi = path->d[k] - delta_bar;
+    /* phase A interval: δ̄(ā) is the interpolant, increasing in ā on [a[k+1], a[k]]; invert it
+     * by Newton from the linear guess, safeguarded by bisection on the bracket. */
+    const double x0 = path->a[k + 1], x1 = path->a[k];
+    const double y0 = path->d[k + 1], y1 = path->d[k];
+    double a_lo = x0, a_hi = x1;
+    double a = x0 + (x1 - x0) * (delta_bar - y0) / (y1 - y0);
     const double f_tol = 1e-15 * (1.0 + fabs(delta_bar));
-    int side = 0;
-    double a = a_lo;
-    for (int it = 0; it < 100; ++it) {
-        a = (a_lo * f_hi - a_hi * f_lo) / (f_hi - f_lo);
-        if (!(a > a_lo && a < a_hi)) a = 0.5 * (a_lo + a_hi);
-        const double f = hermite5(path->a[k + 1], path->a[k], path->d[k + 1], path->dd[k + 1],
-                                  path->d2d[k + 1], path->d[k], path->dd[k], path->d2d[k], a) -
+    for (int it = 0; it < 60; ++it) {
+        const double f = hermite5(x0, x1, y0, path->dd[k + 1], path->d2d[k + 1], y1,
+                                  path->dd[k], path->d2d[k], a) -
                          delta_bar;
-        if (fabs(f) <= f_tol || a_hi - a_lo <= 1e-15 * a_hi) break;
-        if (f < 0.0) {
+        if (fabs(f) <= f_tol) break;
+        if (f < 0.0)
             a_lo = a;
-            f_lo = f;
-            if (side == -1) f_hi *= 0.5;
-            side = -1;
-        } else {
+        else
             a_hi = a;
-            f_hi = f;
-            if (side == 1) f_lo *= 0.5;
-            side = 1;
+        const double df = hermite5_slope(x0, x1, y0, path->dd[k + 1], path->d2d[k + 1], y1,
+                                         path->dd[k], path->d2d[k], a);
+        double next = df > 0.0 ? a - f / df : 0.5 * (a_lo + a_hi);
+        if (!(next > a_lo && next < a_hi)) next = 0.5 * (a_lo + a_hi);
+        if (fabs(next - a) <= 1e-15 * fabs(a) || a_hi - a_lo <= 1e-15 * a_hi) {
+            a = next;
+            break;
         }
+        a = next;
     }
     return a;
 }
