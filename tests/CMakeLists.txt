@@ -6,13 +6,20 @@ add_library(mft_oracle STATIC oracle.c)
 target_compile_options(mft_oracle PRIVATE ${MFT_WARNINGS})
 target_link_libraries(mft_oracle PUBLIC PkgConfig::GSL m)
 
+# Helpers shared by the test programs (tests/support.h).
+add_library(mft_test_support STATIC support.c)
+target_compile_options(mft_test_support PRIVATE ${MFT_WARNINGS})
+target_compile_definitions(mft_test_support PRIVATE _POSIX_C_SOURCE=200809L
+  MFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MFT_CLI="$<TARGET_FILE:mft_cli>")
+target_link_libraries(mft_test_support PUBLIC PkgConfig::CMOCKA m)
+
 # One ctest per module: tests/test_<module>.c.
 function(mft_add_test name)
   add_executable(${name} ${name}.c)
   target_compile_options(${name} PRIVATE ${MFT_WARNINGS})
   target_compile_definitions(${name} PRIVATE _POSIX_C_SOURCE=200809L
     MFT_SOURCE_DIR="${PROJECT_SOURCE_DIR}" MFT_CLI="$<TARGET_FILE:mft_cli>")
-  target_link_libraries(${name} PRIVATE mft_static mft_oracle PkgConfig::CMOCKA)
+  target_link_libraries(${name} PRIVATE mft_static mft_oracle mft_test_support PkgConfig::CMOCKA)
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
 endfunction()

@@ -14,65 +14,17 @@
 #include <cjson/cJSON.h>
 #include <cmocka.h>
 
+#include "support.h"
+
 #define PI 3.14159265358979323846
 
-static char tmp_dir[256];
-
-static int setup(void **state) {
-    (void)state;
-    snprintf(tmp_dir, sizeof tmp_dir, "/tmp/mft_test_cli_XXXXXX");
-    return mkdtemp(tmp_dir) ? 0 : -1;
-}
-
-static int teardown(void **state) {
-    (void)state;
-    char cmd[512];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmp_dir);
-    return system(cmd) == 0 ? 0 : -1;
-}
-
-/* Runs `ENV mft ARGS` with stdout and stderr captured into files; returns the exit status. */
-static int run_mft_env(const char *env, const char *args, char *out, size_t out_size) {
-    char cmd[4096];
-    snprintf(cmd, sizeof cmd, "cd '%s' && %s '%s' %s >'%s/stdout' 2>'%s/stderr' </dev/null",
-             MFT_SOURCE_DIR, env, MFT_CLI, args, tmp_dir, tmp_dir);
-    const int st = system(cmd);
-    if (out) {
-        char path[512];
-        snprintf(path, sizeof path, "%s/stdout", tmp_dir);
-        FILE *f = fopen(path, "r");
-        size_t n = f ? fread(out, 1, out_size - 1, f) : 0;
-        out[n] = '\0';
-        if (f) fclose(f);
-        snprintf(path, sizeof path, "%s/stderr", tmp_dir);
-        f = fopen(path, "r");
-        const size_t m = f ? fread(out + n, 1, out_size - 1 - n, f) : 0;
-        out[n + m] = '\0';
-        if (f) fclose(f);
-    }
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+/* `ENV mft ARGS` from the source tree */
+static int run_env(const char *env, const char *args, char *out, size_t out_size) {
+    return support_run_mft(NULL, env, args, out, out_size);
 }
 
 static int run_mft(const char *args, char *out, size_t out_size) {
-    return run_mft_env("", args, out, out_size);
-}
-
-static char *read_file(const char *path) {
-    FILE *f = fopen(path, "r");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    const long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = malloc((size_t)n + 1);
-    const size_t got = fread(buf, 1, (size_t)n, f);
-    buf[got] = '\0';
-    fclose(f);
-    return buf;
-}
-
-static int exists(const char *path) {
-    struct stat st;
-    return stat(path, &st) == 0;
+    return support_run_mft(NULL, "", args, out, out_size);
 }
 
 static double num(const cJSON *o, const char *key) {
@@ -101,10 +53,10 @@ static void test_help_and_version(void **state) {
 static void test_run_smooth_scenario(void **state) {
     (void)state;
     char args[1024], out[8192], path[1024];
-    snprintf(args, sizeof args, "run examples/paper/smooth.ini -o '%s/res'", tmp_dir);
+    snprintf(args, sizeof args, "run examples/paper/smooth.ini -o '%s/res'", support_tmp);
     assert_int_equal(run_mft(args, out, sizeof out), 0);
-    snprintf(path, sizeof path, "%s/res/summary.json", tmp_dir);
-    char *text = read_file(path);
+    snprintf(path, sizeof path, "%s/res/summary.json", support_tmp);
+    char *text = support_read_file(path);
     assert_non_null(text);
     cJSON *root = cJSON_Parse(text);
     free(text);
@@ -147,9 +99,9 @@ static void test_run_smooth_scenario(void **state) {
             prev = num(run, "pull_off_N");
             assert_true(num(run, "hysteresis_J") > eah);
         }
-        snprintf(path, sizeof path, "%s/res/%s", tmp_dir,
+        snprintf(path, sizeof path, "%s/res/%s", support_tmp,
                  cJSON_GetObjectItem(run, "curve_csv")->valuestring);
-        char *csv = read_file(path);
+        char *csv = support_read_file(path);
         assert_non_null(csv);
         assert_memory_equal(csv, "phase,delta_m,force_N,area_m2,contact_line_m,contacts\n", 54);
         assert_non_null(strstr(csv, "\nloading,"));
@@ -162,7 +114,7 @@ static void test_run_smooth_scenario(void **state) {
     assert_true(num(cJSON_GetObjectItem(st, "pull_off_N"), "std") == 0.0); /* 1 realization */
     cJSON_Delete(root);
     /* no temporary files left behind */
-    snprintf(args, sizeof args, "find '%s/res' -name '*.tmp.*' | wc -l", tmp_dir);
+    snprintf(args, sizeof args, "find '%s/res' -name '*.tmp.*' | wc -l", support_tmp);
     FILE *p = popen(args, "r");
     int count = -1;
     assert_int_equal(fscanf(p, "%d", &count), 1);
@@ -176,10 +128,10 @@ static void test_set_override(void **state) {
     snprintf(args, sizeof args,
              "run examples/paper/smooth.ini -q -o '%s/ov' --set protocol.max_load='12 mN' "
              "--set protocol.unloading=elastic --set output.probe_load='10 mN'",
-             tmp_dir);
+             support_tmp);
     assert_int_equal(run_mft(args, out, sizeof out), 0);
-    snprintf(path, sizeof path, "%s/ov/summary.json", tmp_dir);
-    char *text = read_file(path);
+    snprintf(path, sizeof path, "%s/ov/summary.json", support_tmp);
+    char *text = support_read_file(path);
     cJSON *root = cJSON_Parse(text);
     free(text);
     const cJSON *runs = cJSON_GetObjectItem(root, "runs");
@@ -188,31 +140,31 @@ static void test_set_override(void **state) {
     cJSON_Delete(root);
     /* a probe above the maximum load is refused, naming both */
     snprintf(args, sizeof args,
-             "run examples/paper/smooth.ini -q -o '%s/ov2' --set protocol.max_load='12 mN'", tmp_dir);
+             "run examples/paper/smooth.ini -q -o '%s/ov2' --set protocol.max_load='12 mN'", support_tmp);
     assert_int_equal(run_mft(args, out, sizeof out), 1);
     assert_non_null(strstr(out, "probe_load = 0.02 N exceeds [protocol] max_load = 0.012 N"));
-    snprintf(path, sizeof path, "%s/ov2", tmp_dir);
-    assert_false(exists(path)); /* refused before anything is written */
+    snprintf(path, sizeof path, "%s/ov2", support_tmp);
+    assert_false(support_exists(path)); /* refused before anything is written */
 }
 
 /* A bad scenario: non-zero exit, a message naming file, line and key, and no summary. */
 static void test_bad_scenario(void **state) {
     (void)state;
     char path[1024], args[2048], out[8192];
-    snprintf(path, sizeof path, "%s/bad.ini", tmp_dir);
+    snprintf(path, sizeof path, "%s/bad.ini", support_tmp);
     FILE *f = fopen(path, "w");
     fputs("[material]\nreduced_modulus = 0.83 MPa\nwork_of_adhesion = 0.037 J/m^2\n"
           "gent_schultz_c = 31\ngent_schultz_n = 0.25\n[indenter]\nradius = 3 N\n"
           "[protocol]\nmax_load = 25 mN\nunloading = elastic\n",
           f);
     fclose(f);
-    snprintf(args, sizeof args, "run '%s' -o '%s/badres'", path, tmp_dir);
+    snprintf(args, sizeof args, "run '%s' -o '%s/badres'", path, support_tmp);
     assert_int_not_equal(run_mft(args, out, sizeof out), 0);
     assert_non_null(strstr(out, "bad.ini:7"));
     assert_non_null(strstr(out, "radius"));
-    snprintf(path, sizeof path, "%s/badres", tmp_dir);
-    assert_false(exists(path));
-    snprintf(args, sizeof args, "run '%s/missing.ini' -o '%s/x'", tmp_dir, tmp_dir);
+    snprintf(path, sizeof path, "%s/badres", support_tmp);
+    assert_false(support_exists(path));
+    snprintf(args, sizeof args, "run '%s/missing.ini' -o '%s/x'", support_tmp, support_tmp);
     assert_int_equal(run_mft(args, out, sizeof out), 1);
     assert_non_null(strstr(out, "missing.ini"));
 }
@@ -223,15 +175,15 @@ static void test_run_rough_scenario(void **state) {
     (void)state;
     char args[2048], out[8192], path[1024];
     const char *shrink = "--set surface.side='5 mm' --set surface.realizations=3 -q";
-    snprintf(args, sizeof args, "run examples/paper/sigma5.ini %s -o '%s/t1'", shrink, tmp_dir);
-    assert_int_equal(run_mft_env("OMP_NUM_THREADS=1", args, out, sizeof out), 0);
-    snprintf(args, sizeof args, "run examples/paper/sigma5.ini %s -o '%s/t2'", shrink, tmp_dir);
-    assert_int_equal(run_mft_env("OMP_NUM_THREADS=2", args, out, sizeof out), 0);
-    snprintf(args, sizeof args, "diff -r '%s/t1' '%s/t2' >/dev/null", tmp_dir, tmp_dir);
+    snprintf(args, sizeof args, "run examples/paper/sigma5.ini %s -o '%s/t1'", shrink, support_tmp);
+    assert_int_equal(run_env("OMP_NUM_THREADS=1", args, out, sizeof out), 0);
+    snprintf(args, sizeof args, "run examples/paper/sigma5.ini %s -o '%s/t2'", shrink, support_tmp);
+    assert_int_equal(run_env("OMP_NUM_THREADS=2", args, out, sizeof out), 0);
+    snprintf(args, sizeof args, "diff -r '%s/t1' '%s/t2' >/dev/null", support_tmp, support_tmp);
     assert_int_equal(system(args), 0);
 
-    snprintf(path, sizeof path, "%s/t1/summary.json", tmp_dir);
-    char *text = read_file(path);
+    snprintf(path, sizeof path, "%s/t1/summary.json", support_tmp);
+    char *text = support_read_file(path);
     cJSON *root = cJSON_Parse(text);
     free(text);
     assert_non_null(root);
@@ -256,9 +208,9 @@ static void test_run_rough_scenario(void **state) {
         assert_int_equal((int)num(st, "realizations"), 3);
         assert_true(num(cJSON_GetObjectItem(st, "pull_off_N"), "std") > 0.0);
         assert_true(num(cJSON_GetObjectItem(st, "area_at_max_m2"), "std") > 0.0);
-        snprintf(path, sizeof path, "%s/t1/%s", tmp_dir,
+        snprintf(path, sizeof path, "%s/t1/%s", support_tmp,
                  cJSON_GetObjectItem(st, "mean_curve_csv")->valuestring);
-        char *csv = read_file(path);
+        char *csv = support_read_file(path);
         assert_non_null(csv);
         assert_non_null(strstr(csv, "phase,delta_minus_max_m,force_mean_N,force_std_N,"));
         free(csv);
@@ -266,26 +218,26 @@ static void test_run_rough_scenario(void **state) {
     assert_int_equal(count, 4);
     cJSON_Delete(root);
     for (int k = 0; k < 3; ++k) {
-        snprintf(path, sizeof path, "%s/t1/surfaces/r%d.csv", tmp_dir, k);
-        assert_true(exists(path));
+        snprintf(path, sizeof path, "%s/t1/surfaces/r%d.csv", support_tmp, k);
+        assert_true(support_exists(path));
     }
     /* mft surface writes the same file as the run did */
     snprintf(args, sizeof args, "surface examples/paper/sigma5.ini %s --realization 2 -o '%s/s2.csv'",
-             shrink, tmp_dir);
+             shrink, support_tmp);
     assert_int_equal(run_mft(args, out, sizeof out), 0);
-    snprintf(args, sizeof args, "cmp -s '%s/s2.csv' '%s/t1/surfaces/r2.csv'", tmp_dir, tmp_dir);
+    snprintf(args, sizeof args, "cmp -s '%s/s2.csv' '%s/t1/surfaces/r2.csv'", support_tmp, support_tmp);
     assert_int_equal(system(args), 0);
     /* and a run on that file as [surface] kind = file gives realization 2's results */
     snprintf(args, sizeof args,
              "run examples/paper/sigma5.ini -q --set surface.kind=file --set surface.file='%s/s2.csv' "
-             "--set surface.realizations=1 -o '%s/f'", tmp_dir, tmp_dir);
+             "--set surface.realizations=1 -o '%s/f'", support_tmp, support_tmp);
     assert_int_equal(run_mft(args, out, sizeof out), 0);
-    snprintf(path, sizeof path, "%s/f/summary.json", tmp_dir);
-    text = read_file(path);
+    snprintf(path, sizeof path, "%s/f/summary.json", support_tmp);
+    text = support_read_file(path);
     cJSON *from_file = cJSON_Parse(text);
     free(text);
-    snprintf(path, sizeof path, "%s/t1/summary.json", tmp_dir);
-    text = read_file(path);
+    snprintf(path, sizeof path, "%s/t1/summary.json", support_tmp);
+    text = support_read_file(path);
     root = cJSON_Parse(text);
     free(text);
     int compared = 0;
@@ -313,29 +265,29 @@ static void test_plot(void **state) {
     (void)state;
     char args[2048], out[8192], path[1024];
     snprintf(args, sizeof args, "run examples/paper/sigma5.ini -q --set surface.side='4 mm' "
-             "--set surface.realizations=2 -o '%s/pl'", tmp_dir);
+             "--set surface.realizations=2 -o '%s/pl'", support_tmp);
     assert_int_equal(run_mft(args, out, sizeof out), 0);
-    snprintf(args, sizeof args, "plot '%s/pl'", tmp_dir);
+    snprintf(args, sizeof args, "plot '%s/pl'", support_tmp);
     assert_int_equal(run_mft(args, out, sizeof out), 0);
     const char *figures[] = {"af_loops", "f_delta", "pull_off_vs_velocity", "hysteresis_vs_velocity"};
     for (int k = 0; k < 4; ++k) {
         const char *ext[] = {"png", "pdf", "gp"};
         for (int e = 0; e < 3; ++e) {
-            snprintf(path, sizeof path, "%s/pl/figures/%s.%s", tmp_dir, figures[k], ext[e]);
+            snprintf(path, sizeof path, "%s/pl/figures/%s.%s", support_tmp, figures[k], ext[e]);
             struct stat st;
             assert_int_equal(stat(path, &st), 0);
             assert_true(st.st_size > 500);
         }
     }
-    snprintf(path, sizeof path, "%s/pl/figures/af_loops.png", tmp_dir);
-    char *png = read_file(path);
+    snprintf(path, sizeof path, "%s/pl/figures/af_loops.png", support_tmp);
+    char *png = support_read_file(path);
     assert_memory_equal(png + 1, "PNG", 3);
     free(png);
     /* no gnuplot on PATH */
-    snprintf(args, sizeof args, "plot '%s/pl'", tmp_dir);
-    assert_int_equal(run_mft_env("PATH=/nonexistent", args, out, sizeof out), 1);
+    snprintf(args, sizeof args, "plot '%s/pl'", support_tmp);
+    assert_int_equal(run_env("PATH=/nonexistent", args, out, sizeof out), 1);
     assert_non_null(strstr(out, "gnuplot was not found"));
-    snprintf(args, sizeof args, "plot '%s/missing'", tmp_dir);
+    snprintf(args, sizeof args, "plot '%s/missing'", support_tmp);
     assert_int_equal(run_mft(args, out, sizeof out), 1);
     assert_non_null(strstr(out, "missing/summary.json"));
 }
@@ -344,10 +296,10 @@ static void test_plot(void **state) {
 static void test_paper(void **state) {
     (void)state;
     char args[2048], out[8192], path[1024];
-    snprintf(args, sizeof args, "paper -q -o '%s/paper'", tmp_dir);
+    snprintf(args, sizeof args, "paper -q -o '%s/paper'", support_tmp);
     assert_int_equal(run_mft(args, out, sizeof out), 0);
-    snprintf(path, sizeof path, "%s/paper/report.md", tmp_dir);
-    char *report = read_file(path);
+    snprintf(path, sizeof path, "%s/paper/report.md", support_tmp);
+    char *report = support_read_file(path);
     assert_non_null(report);
     const char *sections[] = {"## smooth", "## sigma5 ", "## sigma5_max_load", "## sigma0",
                               "## sigma10", "| 5A: smooth lens"};
@@ -357,19 +309,19 @@ static void test_paper(void **state) {
                              "fig5a_smooth_loops", "fig6_pull_off_vs_velocity",
                              "fig6_hysteresis_vs_velocity"};
     for (int k = 0; k < 6; ++k) {
-        snprintf(path, sizeof path, "%s/paper/figures/%s.png", tmp_dir, figures[k]);
-        assert_true(exists(path));
-        snprintf(path, sizeof path, "%s/paper/figures/%s.pdf", tmp_dir, figures[k]);
-        assert_true(exists(path));
+        snprintf(path, sizeof path, "%s/paper/figures/%s.png", support_tmp, figures[k]);
+        assert_true(support_exists(path));
+        snprintf(path, sizeof path, "%s/paper/figures/%s.pdf", support_tmp, figures[k]);
+        assert_true(support_exists(path));
     }
-    snprintf(path, sizeof path, "%s/paper/sigma5_max_load/figures/pull_off_vs_max_load.png", tmp_dir);
-    assert_true(exists(path));
+    snprintf(path, sizeof path, "%s/paper/sigma5_max_load/figures/pull_off_vs_max_load.png", support_tmp);
+    assert_true(support_exists(path));
 }
 
 /* The output folder is replaced as a whole or not at all. */
 static int count_partials(void) {
     char cmd[600];
-    snprintf(cmd, sizeof cmd, "ls -a '%s' | grep -c -e '\\.partial-' -e '\\.previous-'", tmp_dir);
+    snprintf(cmd, sizeof cmd, "ls -a '%s' | grep -c -e '\\.partial-' -e '\\.previous-'", support_tmp);
     FILE *p = popen(cmd, "r");
     int n = -1;
     if (fscanf(p, "%d", &n) != 1) n = -1;
@@ -381,31 +333,31 @@ static void test_output_folder_safety(void **state) {
     (void)state;
     char args[2048], out[8192], path[1024];
     const char *quick = "--set protocol.unloading=elastic --set output.curve_points=50 -q";
-    snprintf(args, sizeof args, "run examples/paper/smooth.ini %s -o '%s/keep'", quick, tmp_dir);
+    snprintf(args, sizeof args, "run examples/paper/smooth.ini %s -o '%s/keep'", quick, support_tmp);
     assert_int_equal(run_mft(args, out, sizeof out), 0);
-    snprintf(path, sizeof path, "%s/keep/summary.json", tmp_dir);
-    char *before = read_file(path);
+    snprintf(path, sizeof path, "%s/keep/summary.json", support_tmp);
+    char *before = support_read_file(path);
     /* results are not overwritten silently */
     assert_int_equal(run_mft(args, out, sizeof out), 1);
     assert_non_null(strstr(out, "already holds results"));
     assert_non_null(strstr(out, "--force"));
     /* a folder with other things in it is refused */
-    snprintf(args, sizeof args, "mkdir -p '%s/other' && touch '%s/other/notes.txt'", tmp_dir, tmp_dir);
+    snprintf(args, sizeof args, "mkdir -p '%s/other' && touch '%s/other/notes.txt'", support_tmp, support_tmp);
     assert_int_equal(system(args), 0);
-    snprintf(args, sizeof args, "run examples/paper/smooth.ini %s -o '%s/other'", quick, tmp_dir);
+    snprintf(args, sizeof args, "run examples/paper/smooth.ini %s -o '%s/other'", quick, support_tmp);
     assert_int_equal(run_mft(args, out, sizeof out), 1);
     assert_non_null(strstr(out, "not an mft output folder"));
-    snprintf(path, sizeof path, "%s/other/notes.txt", tmp_dir);
-    assert_true(exists(path));
+    snprintf(path, sizeof path, "%s/other/notes.txt", support_tmp);
+    assert_true(support_exists(path));
     /* a failing write (file-size limit: the curve files do not fit) leaves the old results */
     snprintf(args, sizeof args,
              "run examples/paper/smooth.ini -q --force --set output.curve_points=5000 -o '%s/keep'",
-             tmp_dir);
-    assert_int_equal(run_mft_env("ulimit -f 8;", args, out, sizeof out), 1);
+             support_tmp);
+    assert_int_equal(run_env("ulimit -f 8;", args, out, sizeof out), 1);
     assert_non_null(strstr(out, "failed"));
     assert_non_null(strstr(out, "previous content is intact"));
-    snprintf(path, sizeof path, "%s/keep/summary.json", tmp_dir);
-    char *after = read_file(path);
+    snprintf(path, sizeof path, "%s/keep/summary.json", support_tmp);
+    char *after = support_read_file(path);
     assert_string_equal(before, after);
     free(after);
     assert_int_equal(count_partials(), 0);
@@ -414,27 +366,27 @@ static void test_output_folder_safety(void **state) {
              "cd '%s' && { '%s' run examples/paper/sigma5.ini -q --force --set surface.realizations=40 "
              "-o '%s/keep' 2>'%s/stderr' & pid=$!; sleep 0.4; kill -TERM $pid; wait $pid; echo $? "
              ">'%s/rc'; }",
-             MFT_SOURCE_DIR, MFT_CLI, tmp_dir, tmp_dir, tmp_dir);
+             MFT_SOURCE_DIR, MFT_CLI, support_tmp, support_tmp, support_tmp);
     assert_int_equal(system(args), 0);
-    snprintf(path, sizeof path, "%s/rc", tmp_dir);
-    char *rc = read_file(path);
+    snprintf(path, sizeof path, "%s/rc", support_tmp);
+    char *rc = support_read_file(path);
     assert_int_equal(atoi(rc), 1);
     free(rc);
-    snprintf(path, sizeof path, "%s/stderr", tmp_dir);
-    char *msg = read_file(path);
+    snprintf(path, sizeof path, "%s/stderr", support_tmp);
+    char *msg = support_read_file(path);
     assert_non_null(strstr(msg, "interrupted after"));
     assert_non_null(strstr(msg, "nothing was written"));
     free(msg);
-    snprintf(path, sizeof path, "%s/keep/summary.json", tmp_dir);
-    after = read_file(path);
+    snprintf(path, sizeof path, "%s/keep/summary.json", support_tmp);
+    after = support_read_file(path);
     assert_string_equal(before, after);
     free(after);
     assert_int_equal(count_partials(), 0);
     /* --force replaces them, as a whole */
     snprintf(args, sizeof args, "run examples/paper/smooth.ini %s --force --set protocol.max_load='20 mN' "
-             "--set output.probe_load='10 mN' -o '%s/keep'", quick, tmp_dir);
+             "--set output.probe_load='10 mN' -o '%s/keep'", quick, support_tmp);
     assert_int_equal(run_mft(args, out, sizeof out), 0);
-    after = read_file(path);
+    after = support_read_file(path);
     assert_true(strcmp(before, after) != 0);
     assert_non_null(strstr(after, "0.02"));
     free(after);
@@ -453,5 +405,5 @@ int main(void) {
         cmocka_unit_test(test_output_folder_safety),
         cmocka_unit_test(test_paper),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, support_tmp_setup, support_tmp_teardown);
 }

@@ -15,17 +15,12 @@
 #include "mft/jkr.h"
 #include "mft/muller.h"
 #include "oracle.h"
+#include "support.h"
 
 #define PI 3.14159265358979323846
 static const mft_material PAPER = {0.83e6, 0.037, 31.0, 0.25};
 static const double R_LENS = 0.07, F_MAX = 0.025, V_FACTOR = 0.8;
 static const double VELOCITIES[] = {0.2e-6, 2e-6, 20e-6};
-
-static void assert_rel(double got, double want, double tol, const char *what) {
-    const double err = fabs(got - want) / fmax(fabs(want), 1e-300);
-    if (!(err <= tol))
-        fail_msg("%s: got %.17g want %.17g (rel err %.3g > %.3g)", what, got, want, err, tol);
-}
 
 static mft_contact *smooth_contact(size_t points) {
     mft_error err = {0};
@@ -45,26 +40,26 @@ static void test_smooth_loading_closed_form(void **state) {
     mft_loading_result L;
     mft_error err = {0};
     assert_int_equal(mft_contact_load(c, F_MAX, &L, &err), MFT_OK);
-    assert_rel(L.load_at_max_N, F_MAX, 1e-12, "F(delta_max)");
+    support_assert_rel(L.load_at_max_N, F_MAX, 1e-12, "F(delta_max)");
     const double a_bar = mft_jkr_a_bar_from_load_bar(F_MAX / sc.F0_N);
-    assert_rel(L.delta_max_m, sc.delta0_m * mft_jkr_equilibrium_delta_bar(a_bar), 1e-12, "delta_max");
+    support_assert_rel(L.delta_max_m, sc.delta0_m * mft_jkr_equilibrium_delta_bar(a_bar), 1e-12, "delta_max");
     assert_int_equal(L.contacts_at_max, 1);
-    assert_rel(L.area_at_max_m2, PI * pow(a_bar * sc.a0_m, 2), 1e-12, "area");
-    assert_rel(L.contact_line_at_max_m, 2 * PI * a_bar * sc.a0_m, 1e-12, "line");
-    assert_rel(L.work_J, sc.F0_N * sc.delta0_m * (mft_jkr_work_potential_bar(a_bar) -
+    support_assert_rel(L.area_at_max_m2, PI * pow(a_bar * sc.a0_m, 2), 1e-12, "area");
+    support_assert_rel(L.contact_line_at_max_m, 2 * PI * a_bar * sc.a0_m, 1e-12, "line");
+    support_assert_rel(L.work_J, sc.F0_N * sc.delta0_m * (mft_jkr_work_potential_bar(a_bar) -
                                                   mft_jkr_work_potential_bar(MFT_JKR_A_JUMP_IN)),
                1e-12, "loading work");
     const mft_curve lc = mft_contact_loading_curve(c);
     assert_int_equal(lc.count, 1000);
     assert_true(lc.delta_m[0] == 0.0);
-    assert_rel(lc.force_N[0], -8.0 / 9.0 * sc.F0_N, 1e-12, "jump-in load");
-    assert_rel(lc.force_N[lc.count - 1], F_MAX, 1e-12, "last loading sample");
+    support_assert_rel(lc.force_N[0], -8.0 / 9.0 * sc.F0_N, 1e-12, "jump-in load");
+    support_assert_rel(lc.force_N[lc.count - 1], F_MAX, 1e-12, "last loading sample");
     for (size_t k = 1; k < lc.count; ++k) assert_true(lc.force_N[k] > lc.force_N[k - 1]);
     /* probe: the smooth lens is its own smooth reference */
     mft_probe_result pr;
     assert_int_equal(mft_contact_probe(c, 0.020, &pr, &err), MFT_OK);
-    assert_rel(pr.area_m2, pr.smooth_area_m2, 1e-12, "probe area");
-    assert_rel(pr.contact_line_m, pr.smooth_contact_line_m, 1e-12, "probe line");
+    support_assert_rel(pr.area_m2, pr.smooth_area_m2, 1e-12, "probe area");
+    support_assert_rel(pr.contact_line_m, pr.smooth_contact_line_m, 1e-12, "probe line");
     assert_int_equal(mft_contact_probe(c, 0.030, &pr, &err), MFT_ERR_RANGE);
     mft_contact_free(c);
 }
@@ -80,17 +75,17 @@ static void test_smooth_elastic_unloading_is_jkr(void **state) {
     assert_int_equal(mft_contact_load(c, F_MAX, &L, &err), MFT_OK);
     assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_ELASTIC, NAN, 0.0, &U, &err), MFT_OK);
     /* fixed grip: the most tensile point of the branch is F̄ = −1 at ā = 2^(−2/3) */
-    assert_rel(U.pull_off_N, sc.F0_N, 1e-12, "elastic pull-off");
-    assert_rel(U.delta_at_pull_off_m,
+    support_assert_rel(U.pull_off_N, sc.F0_N, 1e-12, "elastic pull-off");
+    support_assert_rel(U.delta_at_pull_off_m,
                sc.delta0_m * mft_jkr_equilibrium_delta_bar(MFT_JKR_A_FIXED_LOAD), 1e-6,
                "elastic pull-off approach");
-    assert_rel(U.delta_at_release_m, sc.delta0_m * MFT_JKR_D_FIXED_GRIP, 1e-14, "release");
-    assert_rel(U.hysteresis_J, mft_jkr_eah_J(&sc), 1e-12, "EAH");
+    support_assert_rel(U.delta_at_release_m, sc.delta0_m * MFT_JKR_D_FIXED_GRIP, 1e-14, "release");
+    support_assert_rel(U.hysteresis_J, mft_jkr_eah_J(&sc), 1e-12, "EAH");
     /* the curve shows the release: two rows at the same approach, before and after */
     const mft_curve uc = mft_contact_unloading_curve(c);
     assert_true(uc.delta_m[uc.count - 1] == uc.delta_m[uc.count - 2]);
     assert_int_equal(uc.contacts[uc.count - 1], 0);
-    assert_rel(uc.force_N[uc.count - 2], -5.0 / 9.0 * sc.F0_N, 1e-9, "load at release");
+    support_assert_rel(uc.force_N[uc.count - 2], -5.0 / 9.0 * sc.F0_N, 1e-9, "load at release");
     assert_true(uc.force_N[uc.count - 1] == 0.0);
     mft_contact_free(c);
 }
@@ -117,17 +112,17 @@ static void test_smooth_viscoelastic_against_oracle(void **state) {
         assert_int_equal(oracle_muller(PAPER.gent_schultz_n, mft_muller_K(&PAPER, R_LENS, beta),
                                        a_bar, d_bar, 1e-13, &o),
                          0);
-        assert_rel(U.pull_off_N, sc.F0_N * o.pull_off_bar, 1e-8, "pull-off");
-        assert_rel(U.delta_at_pull_off_m, sc.delta0_m * o.delta_bar_pull_off, 1e-6, "pull-off approach");
-        assert_rel(U.delta_at_release_m, sc.delta0_m * o.delta_bar_detach, 1e-8, "detachment");
+        support_assert_rel(U.pull_off_N, sc.F0_N * o.pull_off_bar, 1e-8, "pull-off");
+        support_assert_rel(U.delta_at_pull_off_m, sc.delta0_m * o.delta_bar_pull_off, 1e-6, "pull-off approach");
+        support_assert_rel(U.delta_at_release_m, sc.delta0_m * o.delta_bar_detach, 1e-8, "detachment");
         const double H = sc.F0_N * sc.delta0_m *
                          (mft_jkr_work_potential_bar(a_bar) -
                           mft_jkr_work_potential_bar(MFT_JKR_A_JUMP_IN) - o.work_bar);
-        assert_rel(U.hysteresis_J, H, 1e-8, "hysteresis");
+        support_assert_rel(U.hysteresis_J, H, 1e-8, "hysteresis");
         assert_true(U.pull_off_N > previous); /* faster pulls, stronger adhesion */
         previous = U.pull_off_N;
         /* the sampled total at the pull-off is the pull-off */
-        assert_rel(-mft_contact_unloading_load_N(c, U.delta_at_pull_off_m), U.pull_off_N, 1e-12,
+        support_assert_rel(-mft_contact_unloading_load_N(c, U.delta_at_pull_off_m), U.pull_off_N, 1e-12,
                    "load at pull-off");
     }
     mft_contact_free(c);
@@ -177,12 +172,12 @@ static void test_single_asperity_equals_smooth(void **state) {
     mft_unloading_result Ua, Ub;
     assert_int_equal(mft_contact_load(a, F_MAX, &La, &err), MFT_OK);
     assert_int_equal(mft_contact_load(b, F_MAX, &Lb, &err), MFT_OK);
-    assert_rel(La.delta_max_m, Lb.delta_max_m, 1e-15, "delta_max");
+    support_assert_rel(La.delta_max_m, Lb.delta_max_m, 1e-15, "delta_max");
     const double beta = mft_beta_from_velocity(&PAPER, 20e-6, V_FACTOR);
     assert_int_equal(mft_contact_unload(a, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &Ua, &err), MFT_OK);
     assert_int_equal(mft_contact_unload(b, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &Ub, &err), MFT_OK);
-    assert_rel(Ua.pull_off_N, Ub.pull_off_N, 1e-15, "pull-off");
-    assert_rel(Ua.hysteresis_J, Ub.hysteresis_J, 1e-15, "hysteresis");
+    support_assert_rel(Ua.pull_off_N, Ub.pull_off_N, 1e-15, "pull-off");
+    support_assert_rel(Ua.hysteresis_J, Ub.hysteresis_J, 1e-15, "hysteresis");
     mft_contact_free(a);
     mft_contact_free(b);
     mft_surface_free(s);
@@ -203,16 +198,16 @@ static void test_identical_asperities_superpose(void **state) {
     mft_loading_result La, Lb;
     assert_int_equal(mft_contact_load(a, F1, &La, &err), MFT_OK);
     assert_int_equal(mft_contact_load(b, (double)N * F1, &Lb, &err), MFT_OK);
-    assert_rel(Lb.delta_max_m, La.delta_max_m, 1e-12, "delta_max");
+    support_assert_rel(Lb.delta_max_m, La.delta_max_m, 1e-12, "delta_max");
     assert_int_equal(Lb.contacts_at_max, N);
-    assert_rel(Lb.area_at_max_m2, (double)N * La.area_at_max_m2, 1e-12, "area");
+    support_assert_rel(Lb.area_at_max_m2, (double)N * La.area_at_max_m2, 1e-12, "area");
     for (unsigned mode = MFT_UNLOADING_ELASTIC; mode <= MFT_UNLOADING_VISCOELASTIC; ++mode) {
         mft_unloading_result Ua, Ub;
         const double beta = mft_beta_from_velocity(&PAPER, 2e-6, V_FACTOR);
         assert_int_equal(mft_contact_unload(a, mode, beta, 0.0, &Ua, &err), MFT_OK);
         assert_int_equal(mft_contact_unload(b, mode, beta, 0.0, &Ub, &err), MFT_OK);
-        assert_rel(Ub.pull_off_N, (double)N * Ua.pull_off_N, 1e-10, "pull-off");
-        assert_rel(Ub.hysteresis_J, (double)N * Ua.hysteresis_J, 1e-10, "hysteresis");
+        support_assert_rel(Ub.pull_off_N, (double)N * Ua.pull_off_N, 1e-10, "pull-off");
+        support_assert_rel(Ub.hysteresis_J, (double)N * Ua.hysteresis_J, 1e-10, "hysteresis");
     }
     mft_contact_free(a);
     mft_contact_free(b);
@@ -264,17 +259,17 @@ static void test_lattice_of_identical_caps_is_n_times_one(void **state) {
     assert_int_equal(mft_contact_load(a, F1, &La, &err), MFT_OK);
     assert_int_equal(mft_contact_load(b, (double)N * F1, &Lb, &err), MFT_OK);
     assert_int_equal(Lb.contacts_at_max, N);
-    assert_rel(Lb.delta_max_m, La.delta_max_m, 1e-9, "delta_max");
-    assert_rel(Lb.contact_line_at_max_m, (double)N * La.contact_line_at_max_m, 1e-9, "line");
+    support_assert_rel(Lb.delta_max_m, La.delta_max_m, 1e-9, "delta_max");
+    support_assert_rel(Lb.contact_line_at_max_m, (double)N * La.contact_line_at_max_m, 1e-9, "line");
     for (int k = 0; k < 2; ++k) {
         const unsigned mode = k ? MFT_UNLOADING_VISCOELASTIC : MFT_UNLOADING_ELASTIC;
         const double beta = mft_beta_from_velocity(&PAPER, 20e-6, V_FACTOR);
         mft_unloading_result Ua, Ub;
         assert_int_equal(mft_contact_unload(a, mode, beta, 0.0, &Ua, &err), MFT_OK);
         assert_int_equal(mft_contact_unload(b, mode, beta, 0.0, &Ub, &err), MFT_OK);
-        assert_rel(Ub.pull_off_N, (double)N * Ua.pull_off_N, 1e-9, "pull-off");
-        assert_rel(Ub.hysteresis_J, (double)N * Ua.hysteresis_J, 1e-9, "hysteresis");
-        assert_rel(Ub.delta_at_release_m, Ua.delta_at_release_m, 1e-9, "release");
+        support_assert_rel(Ub.pull_off_N, (double)N * Ua.pull_off_N, 1e-9, "pull-off");
+        support_assert_rel(Ub.hysteresis_J, (double)N * Ua.hysteresis_J, 1e-9, "hysteresis");
+        support_assert_rel(Ub.delta_at_release_m, Ua.delta_at_release_m, 1e-9, "release");
     }
     mft_contact_free(a);
     mft_contact_free(b);
@@ -296,7 +291,7 @@ static void test_rough_loading_and_elastic_hysteresis(void **state) {
     for (int l = 0; l < 3; ++l) {
         mft_loading_result L;
         assert_int_equal(mft_contact_load(c, loads[l], &L, &err), MFT_OK);
-        assert_rel(L.load_at_max_N, loads[l], 1e-9, "F(delta_max)");
+        support_assert_rel(L.load_at_max_N, loads[l], 1e-9, "F(delta_max)");
         size_t touching = 0;
         double eah = 0.0, area = 0.0;
         const double *R = mft_surface_radius_m(s);
@@ -311,10 +306,10 @@ static void test_rough_loading_and_elastic_hysteresis(void **state) {
         }
         assert_true(touching > 10);
         assert_int_equal(L.contacts_at_max, touching);
-        assert_rel(L.area_at_max_m2, area, 1e-10, "area at max");
+        support_assert_rel(L.area_at_max_m2, area, 1e-10, "area at max");
         mft_unloading_result U;
         assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_ELASTIC, NAN, 0.0, &U, &err), MFT_OK);
-        assert_rel(U.hysteresis_J, eah, 1e-10, "elastic hysteresis = sum of EAH");
+        support_assert_rel(U.hysteresis_J, eah, 1e-10, "elastic hysteresis = sum of EAH");
     }
     free(gap);
     mft_contact_free(c);
@@ -343,8 +338,8 @@ static void test_rough_pull_off_is_the_minimum(void **state) {
             F_grid = fmin(F_grid, mft_contact_unloading_load_N(c, x));
         }
         assert_true(U.pull_off_N >= -F_grid * (1.0 - 1e-12));
-        assert_rel(U.pull_off_N, -F_grid, 1e-4, "pull-off against a 2e5-point grid");
-        assert_rel(-mft_contact_unloading_load_N(c, U.delta_at_pull_off_m), U.pull_off_N, 1e-12,
+        support_assert_rel(U.pull_off_N, -F_grid, 1e-4, "pull-off against a 2e5-point grid");
+        support_assert_rel(-mft_contact_unloading_load_N(c, U.delta_at_pull_off_m), U.pull_off_N, 1e-12,
                    "load at the pull-off approach");
     }
     mft_contact_free(c);
@@ -369,7 +364,7 @@ static void test_elastic_pull_off_without_release_samples(void **state) {
         po[k] = U.pull_off_N;
         mft_contact_free(c);
     }
-    assert_rel(po[0], po[1], 1e-9, "elastic pull-off, releases sampled or not");
+    support_assert_rel(po[0], po[1], 1e-9, "elastic pull-off, releases sampled or not");
     mft_surface_free(s);
 }
 
@@ -393,8 +388,8 @@ static void test_rough_results_converge(void **state) {
         H[m] = U.hysteresis_J;
         mft_contact_free(c);
     }
-    assert_rel(po[1], po[2], 1e-9, "pull-off vs curve points");
-    assert_rel(po[0], po[2], 1e-9, "pull-off vs curve points (coarse)");
+    support_assert_rel(po[1], po[2], 1e-9, "pull-off vs curve points");
+    support_assert_rel(po[0], po[2], 1e-9, "pull-off vs curve points (coarse)");
     assert_true(H[0] == H[2] && H[1] == H[2]); /* exact works: the sampling plays no part */
     const double tols[] = {1e-7, 1e-9, 1e-11, 1e-13};
     double prev_po = NAN, prev_dpo = INFINITY, prev_dH = INFINITY, prev_H = NAN;

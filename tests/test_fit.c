@@ -23,6 +23,7 @@
 #include <gsl/gsl_rng.h>
 
 #include "mft/mft.h"
+#include "support.h"
 
 #define PI 3.14159265358979323846
 
@@ -48,21 +49,11 @@ static int temp_teardown(void **state) {
     return system(cmd) == 0 ? 0 : -1;
 }
 
-static void assert_rel(double got, double want, double tol, const char *what) {
-    const double e = fabs(got - want) / fabs(want);
-    if (!(e <= tol)) fail_msg("%s: got %.17g want %.17g (rel err %.3g > %.3g)", what, got, want, e, tol);
-}
-
 /* |got − want| <= k standard errors, and the standard error is positive. */
 static void assert_within_se(double got, double se, double want, double k, const char *what) {
     if (!(se > 0.0) || !(fabs(got - want) <= k * se))
         fail_msg("%s: got %.10g ± %.3g, want %.10g (%.2f standard errors)", what, got, se, want,
                  fabs(got - want) / se);
-}
-
-static void check_contains(const char *message, const char *fragment) {
-    if (strstr(message, fragment) == NULL)
-        fail_msg("message \"%s\" lacks \"%s\"", message, fragment);
 }
 
 static double value_of(const mft_fit_result *r, mft_fit_parameter p, double *se) {
@@ -99,7 +90,7 @@ static void test_jkr_model(void **state) {
     for (size_t i = 0; i < sizeof loads / sizeof loads[0]; ++i) {
         const double F = loads[i], p = 3.0 * PI * R * dg;
         const double a3 = 3.0 * R / (4.0 * E) * (F + p + sqrt(2.0 * p * F + p * p));
-        assert_rel(mft_fit_jkr_contact_radius_m(R, E, dg, F), cbrt(a3), 1e-13, "JKR radius");
+        support_assert_rel(mft_fit_jkr_contact_radius_m(R, E, dg, F), cbrt(a3), 1e-13, "JKR radius");
     }
     assert_true(isnan(mft_fit_jkr_contact_radius_m(R, E, dg, -1.01 * F0)));
     assert_true(isnan(mft_fit_jkr_contact_radius_m(R, -E, dg, 0.0)));
@@ -120,12 +111,12 @@ static void test_jkr_exact(void **state) {
         assert_int_equal(r.points, 12);
         assert_int_equal(r.dof, 10);
         assert_true(r.converged);
-        assert_rel(value_of(&r, MFT_FIT_REDUCED_MODULUS, NULL), cases[k][1], 1e-8, "E* exact");
-        assert_rel(value_of(&r, MFT_FIT_WORK_OF_ADHESION, NULL), cases[k][2], 1e-8,
+        support_assert_rel(value_of(&r, MFT_FIT_REDUCED_MODULUS, NULL), cases[k][1], 1e-8, "E* exact");
+        support_assert_rel(value_of(&r, MFT_FIT_WORK_OF_ADHESION, NULL), cases[k][2], 1e-8,
                    "work of adhesion exact");
         for (size_t i = 0; i < 12; ++i) assert_true(fabs(res[i]) < 1e-12 * a[i]);
         assert_true(r.residual_norm < 1e-12 * a[11]);
-        assert_rel(r.correlation[0][1], r.correlation[1][0], 1e-15, "symmetric correlation");
+        support_assert_rel(r.correlation[0][1], r.correlation[1][0], 1e-15, "symmetric correlation");
         assert_true(fabs(r.correlation[0][1]) < 1.0);
     }
 }
@@ -177,7 +168,7 @@ static void gs_data(size_t count, double decades, double *v, double *G) {
 
 static void test_gs_model(void **state) {
     (void)state;
-    assert_rel(mft_fit_gent_schultz_G_J_m2(0.037, 31.0, 0.25, 1e-4), 0.037 * (1.0 + 31.0 * 0.1),
+    support_assert_rel(mft_fit_gent_schultz_G_J_m2(0.037, 31.0, 0.25, 1e-4), 0.037 * (1.0 + 31.0 * 0.1),
                1e-15, "G at 1e-4 m/s");
     assert_true(isnan(mft_fit_gent_schultz_G_J_m2(0.037, 31.0, 0.25, 0.0)));
     assert_true(isnan(mft_fit_gent_schultz_G_J_m2(0.037, -1.0, 0.25, 1e-4)));
@@ -196,10 +187,10 @@ static void test_gs_exact(void **state) {
                 mft_fit_gent_schultz(v, G, 16, fit_dg ? 0.0 : DG_PAPER, &r, res, &err);
             if (st != MFT_OK) fail_msg("%s", err.message);
             assert_int_equal(r.count, fit_dg ? 3 : 2);
-            assert_rel(value_of(&r, MFT_FIT_GENT_SCHULTZ_C, NULL), C_PAPER, 1e-8, "c exact");
-            assert_rel(value_of(&r, MFT_FIT_GENT_SCHULTZ_N, NULL), N_PAPER, 1e-8, "n exact");
+            support_assert_rel(value_of(&r, MFT_FIT_GENT_SCHULTZ_C, NULL), C_PAPER, 1e-8, "c exact");
+            support_assert_rel(value_of(&r, MFT_FIT_GENT_SCHULTZ_N, NULL), N_PAPER, 1e-8, "n exact");
             if (fit_dg)
-                assert_rel(value_of(&r, MFT_FIT_WORK_OF_ADHESION, NULL), DG_PAPER, 1e-8,
+                support_assert_rel(value_of(&r, MFT_FIT_WORK_OF_ADHESION, NULL), DG_PAPER, 1e-8,
                            "work of adhesion exact");
             else
                 assert_int_equal(mft_fit_result_get(&r, MFT_FIT_WORK_OF_ADHESION, NULL, NULL),
@@ -279,7 +270,7 @@ static void test_rate_model_matches_contact(void **state) {
         const double beta = mft_beta_from_velocity(&m, V[i], 0.8);
         assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 1e-12, &ur, &err),
                          MFT_OK);
-        assert_rel(P[i], ur.pull_off_N, 1e-10, "rate model vs contact pull-off");
+        support_assert_rel(P[i], ur.pull_off_N, 1e-10, "rate model vs contact pull-off");
     }
     /* and the pull-off grows with the rate, above the elastic F0 */
     assert_true(P[0] > 1.5 * PI * R_LENS * DG_PAPER && P[1] > P[0] && P[2] > P[1]);
@@ -299,8 +290,8 @@ static void test_rate_exact(void **state) {
     setup = paper_setup(10.0, 0.4);
     mft_fit_result r;
     if (mft_fit_rate(V, P, 9, &setup, &r, res, &err) != MFT_OK) fail_msg("%s", err.message);
-    assert_rel(value_of(&r, MFT_FIT_GENT_SCHULTZ_C, NULL), C_PAPER, 1e-8, "c from pull-offs");
-    assert_rel(value_of(&r, MFT_FIT_GENT_SCHULTZ_N, NULL), N_PAPER, 1e-8, "n from pull-offs");
+    support_assert_rel(value_of(&r, MFT_FIT_GENT_SCHULTZ_C, NULL), C_PAPER, 1e-8, "c from pull-offs");
+    support_assert_rel(value_of(&r, MFT_FIT_GENT_SCHULTZ_N, NULL), N_PAPER, 1e-8, "n from pull-offs");
     for (size_t i = 0; i < 9; ++i) assert_true(fabs(res[i]) < 1e-9);
     assert_true(r.iterations > 0 && r.evaluations > r.iterations);
 }
@@ -341,27 +332,27 @@ static void test_fit_refusals(void **state) {
     mft_error err;
     /* too few points: parameters + 1 */
     assert_int_equal(mft_fit_jkr(F, a, 2, R_LENS, &r, NULL, &err), MFT_ERR_RANGE);
-    check_contains(err.message, "2 data points, but fitting 2 parameters needs at least 3");
+    support_check_contains(err.message, "2 data points, but fitting 2 parameters needs at least 3");
     /* non-positive, NaN */
     double bad[12];
     memcpy(bad, a, sizeof a);
     bad[4] = -1e-4;
     assert_int_equal(mft_fit_jkr(F, bad, 12, R_LENS, &r, NULL, &err), MFT_ERR_RANGE);
-    check_contains(err.message, "point 5: contact_radius_m = -0.0001 must be finite and > 0");
+    support_check_contains(err.message, "point 5: contact_radius_m = -0.0001 must be finite and > 0");
     bad[4] = NAN;
     assert_int_equal(mft_fit_jkr(F, bad, 12, R_LENS, &r, NULL, &err), MFT_ERR_RANGE);
-    check_contains(err.message, "point 5: contact_radius_m = nan");
+    support_check_contains(err.message, "point 5: contact_radius_m = nan");
     /* duplicate x */
     double Fd[12];
     memcpy(Fd, F, sizeof F);
     Fd[7] = Fd[2];
     assert_int_equal(mft_fit_jkr(Fd, a, 12, R_LENS, &r, NULL, &err), MFT_ERR_INVALID);
-    check_contains(err.message, "points 3 and 8 have the same force_N");
+    support_check_contains(err.message, "points 3 and 8 have the same force_N");
     /* radii shrinking as the load grows: not JKR */
     double rev[12];
     for (size_t i = 0; i < 12; ++i) rev[i] = a[11 - i];
     assert_int_equal(mft_fit_jkr(F, rev, 12, R_LENS, &r, NULL, &err), MFT_ERR_RANGE);
-    check_contains(err.message, "does not grow with the load");
+    support_check_contains(err.message, "does not grow with the load");
     assert_int_equal(mft_fit_jkr(F, a, 12, 0.0, &r, NULL, &err), MFT_ERR_RANGE);
 
     /* Gent–Schultz: n out of range (data with n = 1.5; with G decreasing, n < 0) */
@@ -373,26 +364,26 @@ static void test_fit_refusals(void **state) {
     for (int fit_dg = 0; fit_dg <= 1; ++fit_dg) {
         assert_int_equal(mft_fit_gent_schultz(v, G, 12, fit_dg ? 0.0 : DG_PAPER, &r, NULL, &err),
                          MFT_ERR_RANGE);
-        check_contains(err.message, "the fitted n = 1.5 is outside [0.01, 1]");
+        support_check_contains(err.message, "the fitted n = 1.5 is outside [0.01, 1]");
     }
     for (size_t i = 0; i < 12; ++i) G[i] = DG_PAPER * (1.0 + 31.0 * pow(v[11 - i], 0.25));
     assert_int_equal(mft_fit_gent_schultz(v, G, 12, DG_PAPER, &r, NULL, &err), MFT_ERR_RANGE);
-    check_contains(err.message, "n < 0: the dissipation decreases with the velocity");
+    support_check_contains(err.message, "n < 0: the dissipation decreases with the velocity");
     /* G constant: no rate dependence, with Δγ0 given or fitted */
     for (size_t i = 0; i < 12; ++i) G[i] = 0.05;
     for (int fit_dg = 0; fit_dg <= 1; ++fit_dg) {
         const mft_status st =
             mft_fit_gent_schultz(v, G, 12, fit_dg ? 0.0 : DG_PAPER, &r, NULL, &err);
         assert_int_not_equal(st, MFT_OK);
-        check_contains(err.message, "no rate dependence");
+        support_check_contains(err.message, "no rate dependence");
     }
     /* every G at or below the given Δγ0 */
     for (size_t i = 0; i < 12; ++i) G[i] = 0.03;
     assert_int_equal(mft_fit_gent_schultz(v, G, 12, DG_PAPER, &r, NULL, &err), MFT_ERR_RANGE);
-    check_contains(err.message, "0 points with G above the work of adhesion");
+    support_check_contains(err.message, "0 points with G above the work of adhesion");
     /* Δγ0 fitted needs 4 points */
     assert_int_equal(mft_fit_gent_schultz(v, G, 3, 0.0, &r, NULL, &err), MFT_ERR_RANGE);
-    check_contains(err.message, "needs at least 4");
+    support_check_contains(err.message, "needs at least 4");
 }
 
 /* Pull-offs decreasing with the rate: no c, n fit them; the fit does not converge and says so. */
@@ -406,27 +397,27 @@ static void test_rate_refusals(void **state) {
     for (size_t i = 0; i < 9; ++i) Pd[i] = P[8 - i];
     mft_fit_result r;
     assert_int_equal(mft_fit_rate(V, Pd, 9, &setup, &r, NULL, &err), MFT_ERR_NOCONV);
-    check_contains(err.message, "fit rate: did not converge after");
-    check_contains(err.message, "the measured ones must too");
+    support_check_contains(err.message, "fit rate: did not converge after");
+    support_check_contains(err.message, "the measured ones must too");
     /* every pull-off below the elastic F0 */
     for (size_t i = 0; i < 9; ++i) Pd[i] = 0.005;
     assert_int_equal(mft_fit_rate(V, Pd, 9, &setup, &r, NULL, &err), MFT_ERR_RANGE);
-    check_contains(err.message, "every pull-off is below the elastic JKR pull-off");
+    support_check_contains(err.message, "every pull-off is below the elastic JKR pull-off");
     /* a start outside the Muller solver's range */
     setup = paper_setup(0.1, 0.5);
     assert_int_equal(mft_fit_rate(V, P, 9, &setup, &r, NULL, &err), MFT_ERR_RANGE);
-    check_contains(err.message, "the starting point (c = 0.1, n = 0.5) is outside the model's "
+    support_check_contains(err.message, "the starting point (c = 0.1, n = 0.5) is outside the model's "
                                 "domain: Muller's K =");
     setup = paper_setup(31.0, 1.5);
     assert_int_equal(mft_fit_rate(V, P, 9, &setup, &r, NULL, &err), MFT_ERR_RANGE);
-    check_contains(err.message, "needs c > 0 and n in (0, 1]");
+    support_check_contains(err.message, "needs c > 0 and n in (0, 1]");
     /* a duplicate velocity */
     double Vd[9];
     memcpy(Vd, V, sizeof V);
     Vd[8] = Vd[0];
     setup = paper_setup(10.0, 0.4);
     assert_int_equal(mft_fit_rate(Vd, P, 9, &setup, &r, NULL, &err), MFT_ERR_INVALID);
-    check_contains(err.message, "points 1 and 9 have the same velocity_m_s");
+    support_check_contains(err.message, "points 1 and 9 have the same velocity_m_s");
 }
 
 /* ---- the data reader -------------------------------------------------------------------- */
@@ -555,8 +546,8 @@ static void test_read_bad(void **state) {
         mft_fit_data_read_csv(path, "force_N", "contact_radius_m", MFT_FIT_Y_POSITIVE, 3, &err);
     if (d != NULL) fail_msg("%s: accepted", c->name);
     assert_int_equal(err.status, c->status);
-    check_contains(err.message, c->fragment);
-    check_contains(err.message, tmp_dir); /* the file is named */
+    support_check_contains(err.message, c->fragment);
+    support_check_contains(err.message, tmp_dir); /* the file is named */
 }
 
 static void test_read_missing(void **state) {
@@ -566,7 +557,7 @@ static void test_read_missing(void **state) {
     mft_error err;
     assert_null(mft_fit_data_read_csv(path, "a", "b", 0, 3, &err));
     assert_int_equal(err.status, MFT_ERR_IO);
-    check_contains(err.message, "none.csv: cannot open");
+    support_check_contains(err.message, "none.csv: cannot open");
 }
 
 /* ---- results and the scenario writer ---------------------------------------------------- */
@@ -673,17 +664,17 @@ static void test_scenario_write_refusals(void **state) {
     s->protocol.max_load_count = 20;
     for (size_t i = 0; i < 20; ++i) s->protocol.max_load_N[i] = 0.01 + 1e-3 * (double)i / 3.0;
     assert_int_equal(mft_scenario_write_ini(s, path, &err), MFT_ERR_RANGE);
-    check_contains(err.message, "[protocol] max_load would be a line of");
+    support_check_contains(err.message, "[protocol] max_load would be a line of");
     assert_int_equal(access(path, F_OK), -1);
     s->protocol.max_load_count = 1;
     s->surface.kind = MFT_SURFACE_FILE;
     snprintf(s->surface.file, sizeof s->surface.file, "/a b ;c.csv");
     assert_int_equal(mft_scenario_write_ini(s, path, &err), MFT_ERR_RANGE);
-    check_contains(err.message, "[surface] file '/a b ;c.csv' cannot be written");
+    support_check_contains(err.message, "[surface] file '/a b ;c.csv' cannot be written");
     s->surface.file[0] = '\0';
     s->material.gent_schultz_n = 1.5;
     assert_int_equal(mft_scenario_write_ini(s, path, &err), MFT_ERR_RANGE);
-    check_contains(err.message, "gent_schultz_n = 1.5 must be in (0, 1]");
+    support_check_contains(err.message, "gent_schultz_n = 1.5 must be in (0, 1]");
     assert_int_equal(access(path, F_OK), -1);
     free(s);
 }

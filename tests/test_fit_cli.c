@@ -17,58 +17,23 @@
 #include <cmocka.h>
 
 #include "mft/mft.h"
+#include "support.h"
 
 #define PI 3.14159265358979323846
 #define SMOOTH_INI MFT_SOURCE_DIR "/examples/paper/smooth.ini"
 
-static char tmp_dir[256];
-
-static int setup(void **state) {
-    (void)state;
-    snprintf(tmp_dir, sizeof tmp_dir, "/tmp/mft_test_fit_cli_XXXXXX");
-    return mkdtemp(tmp_dir) ? 0 : -1;
-}
-
-static int teardown(void **state) {
-    (void)state;
-    char cmd[512];
-    snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmp_dir);
-    return system(cmd) == 0 ? 0 : -1;
-}
-
-/* Runs `ENV mft ARGS` in the temporary folder, stdout and stderr into out; the exit status. */
+/* `ENV mft ARGS` run in the temporary folder */
 static int run_mft_env(const char *env, const char *args, char *out, size_t out_size) {
-    char cmd[8192];
-    snprintf(cmd, sizeof cmd, "cd '%s' && %s '%s' %s >stdout.txt 2>stderr.txt </dev/null",
-             tmp_dir, env, MFT_CLI, args);
-    const int st = system(cmd);
-    out[0] = '\0';
-    size_t n = 0;
-    const char *names[] = {"stdout.txt", "stderr.txt"};
-    for (int k = 0; k < 2; ++k) {
-        char path[512];
-        snprintf(path, sizeof path, "%s/%s", tmp_dir, names[k]);
-        FILE *f = fopen(path, "r");
-        if (f) {
-            n += fread(out + n, 1, out_size - 1 - n, f);
-            fclose(f);
-        }
-        out[n] = '\0';
-    }
-    return WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+    return support_run_mft(support_tmp, env, args, out, out_size);
 }
 
 static int run_mft(const char *args, char *out, size_t out_size) {
     return run_mft_env("", args, out, out_size);
 }
 
-static void check_contains(const char *text, const char *fragment) {
-    if (strstr(text, fragment) == NULL) fail_msg("output \"%s\" lacks \"%s\"", text, fragment);
-}
-
 static void write_file(const char *name, const char *text) {
     char path[512];
-    snprintf(path, sizeof path, "%s/%s", tmp_dir, name);
+    snprintf(path, sizeof path, "%s/%s", support_tmp, name);
     FILE *f = fopen(path, "w");
     assert_non_null(f);
     fputs(text, f);
@@ -78,13 +43,13 @@ static void write_file(const char *name, const char *text) {
 static int exists(const char *name) {
     char path[512];
     struct stat st;
-    snprintf(path, sizeof path, "%s/%s", tmp_dir, name);
+    snprintf(path, sizeof path, "%s/%s", support_tmp, name);
     return stat(path, &st) == 0 && st.st_size > 0;
 }
 
 static cJSON *read_json(const char *name) {
     char path[512];
-    snprintf(path, sizeof path, "%s/%s", tmp_dir, name);
+    snprintf(path, sizeof path, "%s/%s", support_tmp, name);
     FILE *f = fopen(path, "r");
     if (f == NULL) fail_msg("%s was not written", name);
     static char buf[1 << 16];
@@ -127,11 +92,6 @@ static double param(const cJSON *params, const char *name, const char *field) {
     return num(cJSON_GetObjectItemCaseSensitive(params, name), field);
 }
 
-static void assert_rel(double got, double want, double tol, const char *what) {
-    if (!(fabs(got - want) <= tol * fabs(want)))
-        fail_msg("%s: got %.17g want %.17g", what, got, want);
-}
-
 /* Exact JKR data for the paper's material on the 70 mm lens. */
 static void write_jkr_data(const char *name) {
     const double R = 0.07, E = 0.83e6, dg = 0.037, F0 = 1.5 * PI * R * dg;
@@ -149,9 +109,9 @@ static void test_help(void **state) {
     (void)state;
     char out[16384];
     assert_int_equal(run_mft("--help", out, sizeof out), 0);
-    check_contains(out, "fit jkr|gent-schultz|rate");
+    support_check_contains(out, "fit jkr|gent-schultz|rate");
     assert_int_equal(run_mft("fit --help", out, sizeof out), 0);
-    check_contains(out, "mft fit rate DATA.csv SCENARIO");
+    support_check_contains(out, "mft fit rate DATA.csv SCENARIO");
     const char *subs[][2] = {{"jkr", "force_N,contact_radius_m"},
                              {"gent-schultz", "velocity_m_s,energy_release_rate_J_m2"},
                              {"rate", "velocity_m_s,pull_off_N"}};
@@ -159,11 +119,11 @@ static void test_help(void **state) {
         char args[128];
         snprintf(args, sizeof args, "fit %s --help", subs[k][0]);
         assert_int_equal(run_mft(args, out, sizeof out), 0);
-        check_contains(out, subs[k][1]);
+        support_check_contains(out, subs[k][1]);
     }
     assert_int_equal(run_mft("fit", out, sizeof out), 2);
     assert_int_equal(run_mft("fit frobnicate x.csv", out, sizeof out), 2);
-    check_contains(out, "unknown fit 'frobnicate'");
+    support_check_contains(out, "unknown fit 'frobnicate'");
 }
 
 static void test_jkr_end_to_end(void **state) {
@@ -175,20 +135,20 @@ static void test_jkr_end_to_end(void **state) {
              "--write-scenario fitted.ini",
              SMOOTH_INI);
     if (run_mft(args, out, sizeof out) != 0) fail_msg("%s", out);
-    check_contains(out, "E* = 0.83");
-    check_contains(out, "MPa, Δγ0 = 37.0");
-    check_contains(out, "10 points");
+    support_check_contains(out, "E* = 0.83");
+    support_check_contains(out, "MPa, Δγ0 = 37.0");
+    support_check_contains(out, "10 points");
     cJSON *root = read_json("jkr.json");
     static const char *const names[] = {"reduced_modulus_Pa", "work_of_adhesion_J_m2"};
     const cJSON *params = check_contract(root, names, 2, 10);
     const double E = param(params, "reduced_modulus_Pa", "value");
     const double dg = param(params, "work_of_adhesion_J_m2", "value");
-    assert_rel(E, 0.83e6, 1e-8, "E* from the CLI");
-    assert_rel(dg, 0.037, 1e-8, "work of adhesion from the CLI");
+    support_assert_rel(E, 0.83e6, 1e-8, "E* from the CLI");
+    support_assert_rel(dg, 0.037, 1e-8, "work of adhesion from the CLI");
     cJSON_Delete(root);
     /* the written scenario loads and carries the fitted values, the rest of the base kept */
     char path[512];
-    snprintf(path, sizeof path, "%s/fitted.ini", tmp_dir);
+    snprintf(path, sizeof path, "%s/fitted.ini", support_tmp);
     mft_scenario *sc = malloc(sizeof *sc);
     assert_non_null(sc);
     mft_error err;
@@ -215,12 +175,12 @@ static void test_gs_end_to_end(void **state) {
     if (run_mft("fit gent-schultz gs.csv --work-of-adhesion 0.037J/m^2 --json gs2.json", out,
                 sizeof out) != 0)
         fail_msg("%s", out);
-    check_contains(out, "given");
+    support_check_contains(out, "given");
     cJSON *root = read_json("gs2.json");
     static const char *const two[] = {"gent_schultz_c", "gent_schultz_n"};
     const cJSON *params = check_contract(root, two, 2, 11);
-    assert_rel(param(params, "gent_schultz_c", "value"), 31.0, 1e-8, "c");
-    assert_rel(param(params, "gent_schultz_n", "value"), 0.25, 1e-8, "n");
+    support_assert_rel(param(params, "gent_schultz_c", "value"), 31.0, 1e-8, "c");
+    support_assert_rel(param(params, "gent_schultz_n", "value"), 0.25, 1e-8, "n");
     cJSON_Delete(root);
     /* Δγ0 fitted, and a scenario written from the paper's */
     char args[2048];
@@ -232,9 +192,9 @@ static void test_gs_end_to_end(void **state) {
     static const char *const three[] = {"gent_schultz_c", "gent_schultz_n",
                                         "work_of_adhesion_J_m2"};
     params = check_contract(root, three, 3, 11);
-    assert_rel(param(params, "work_of_adhesion_J_m2", "value"), 0.037, 1e-8, "fitted dg0");
+    support_assert_rel(param(params, "work_of_adhesion_J_m2", "value"), 0.037, 1e-8, "fitted dg0");
     char path[512];
-    snprintf(path, sizeof path, "%s/gs.ini", tmp_dir);
+    snprintf(path, sizeof path, "%s/gs.ini", support_tmp);
     mft_scenario *sc = malloc(sizeof *sc);
     assert_non_null(sc);
     mft_error err;
@@ -274,17 +234,17 @@ static void test_rate_end_to_end(void **state) {
              "--set material.gent_schultz_n=0.4 --json rate.json --write-scenario rate.ini",
              SMOOTH_INI);
     if (run_mft(args, out, sizeof out) != 0) fail_msg("%s", out);
-    check_contains(out, "c = 31.0000");
+    support_check_contains(out, "c = 31.0000");
     cJSON *root = read_json("rate.json");
     static const char *const two[] = {"gent_schultz_c", "gent_schultz_n"};
     const cJSON *params = check_contract(root, two, 2, 5);
     const double c = param(params, "gent_schultz_c", "value");
     const double n = param(params, "gent_schultz_n", "value");
-    assert_rel(c, 31.0, 1e-8, "c from mft run's pull-offs");
-    assert_rel(n, 0.25, 1e-8, "n from mft run's pull-offs");
+    support_assert_rel(c, 31.0, 1e-8, "c from mft run's pull-offs");
+    support_assert_rel(n, 0.25, 1e-8, "n from mft run's pull-offs");
     cJSON_Delete(root);
     char path[512];
-    snprintf(path, sizeof path, "%s/rate.ini", tmp_dir);
+    snprintf(path, sizeof path, "%s/rate.ini", support_tmp);
     mft_scenario *sc = malloc(sizeof *sc);
     assert_non_null(sc);
     mft_error err;
@@ -298,8 +258,8 @@ static void test_rate_end_to_end(void **state) {
                            "1e-4,0.03\n");
     snprintf(args, sizeof args, "fit rate down.csv '%s' --json down.json", SMOOTH_INI);
     assert_int_equal(run_mft(args, out, sizeof out), 1);
-    check_contains(out, "did not converge");
-    check_contains(out, "pull-off grows with the velocity");
+    support_check_contains(out, "did not converge");
+    support_check_contains(out, "pull-off grows with the velocity");
     assert_false(exists("down.json"));
 }
 
@@ -316,7 +276,7 @@ static void test_figures(void **state) {
     if (have_gnuplot) {
         if (rc != 0) fail_msg("%s", out);
         char path[512];
-        snprintf(path, sizeof path, "%s/jkr.png", tmp_dir);
+        snprintf(path, sizeof path, "%s/jkr.png", support_tmp);
         FILE *f = fopen(path, "rb");
         assert_non_null(f);
         unsigned char magic[4] = {0};
@@ -326,13 +286,13 @@ static void test_figures(void **state) {
         assert_true(exists("jkr.pdf"));
     } else {
         assert_int_equal(rc, 1);
-        check_contains(out, "gnuplot");
+        support_check_contains(out, "gnuplot");
     }
     /* gnuplot hidden from PATH */
     const int rc2 = run_mft_env("PATH=/nonexistent", "fit jkr fig.csv --radius 70mm --plot "
                                 "nogp.png --json nogp.json", out, sizeof out);
     assert_int_equal(rc2, 1);
-    check_contains(out, "gnuplot was not found");
+    support_check_contains(out, "gnuplot was not found");
     assert_true(exists("nogp.json") && exists("nogp.dat") && exists("nogp.gp"));
     assert_false(exists("nogp.png"));
 }
@@ -342,24 +302,24 @@ static void test_usage_errors(void **state) {
     char out[16384];
     write_jkr_data("u.csv");
     assert_int_equal(run_mft("fit jkr u.csv", out, sizeof out), 2);
-    check_contains(out, "--radius R is required");
+    support_check_contains(out, "--radius R is required");
     assert_int_equal(run_mft("fit jkr u.csv --radius", out, sizeof out), 2);
-    check_contains(out, "--radius needs a value");
+    support_check_contains(out, "--radius needs a value");
     assert_int_equal(run_mft("fit jkr u.csv --radius 70N", out, sizeof out), 2);
-    check_contains(out, "unit 'N' is not a length");
+    support_check_contains(out, "unit 'N' is not a length");
     assert_int_equal(run_mft("fit jkr u.csv --radius 70mm --bogus", out, sizeof out), 2);
-    check_contains(out, "unknown option '--bogus'");
+    support_check_contains(out, "unknown option '--bogus'");
     assert_int_equal(run_mft("fit jkr u.csv --radius 70mm --write-scenario x.ini", out,
                              sizeof out),
                      2);
-    check_contains(out, "--write-scenario needs --scenario BASE.ini");
+    support_check_contains(out, "--write-scenario needs --scenario BASE.ini");
     assert_int_equal(run_mft("fit jkr u.csv --radius 70mm --plot x.jpg", out, sizeof out), 2);
-    check_contains(out, "ending in .png");
+    support_check_contains(out, "ending in .png");
     assert_int_equal(run_mft("fit gent-schultz", out, sizeof out), 2);
-    check_contains(out, "no data file");
+    support_check_contains(out, "no data file");
     assert_int_equal(run_mft("fit gent-schultz u.csv --work-of-adhesion 3m", out, sizeof out), 2);
     assert_int_equal(run_mft("fit rate u.csv", out, sizeof out), 2);
-    check_contains(out, "no scenario file");
+    support_check_contains(out, "no scenario file");
     assert_int_equal(run_mft("fit rate u.csv s.ini --scenario b.ini", out, sizeof out), 2);
 }
 
@@ -370,26 +330,26 @@ static void test_data_errors(void **state) {
     write_file("nan.csv", "force_N,contact_radius_m\n0.001,1e-3\n0.002,nan\n0.003,1.2e-3\n");
     assert_int_equal(run_mft("fit jkr nan.csv --radius 70mm --json nan.json", out, sizeof out),
                      1);
-    check_contains(out, "nan.csv:3: contact_radius_m = 'nan' is not a finite number");
+    support_check_contains(out, "nan.csv:3: contact_radius_m = 'nan' is not a finite number");
     assert_false(exists("nan.json"));
     write_file("dup.csv", "velocity_m_s,energy_release_rate_J_m2\n1e-6,0.05\n1e-5,0.06\n"
                           "1e-6,0.07\n1e-4,0.08\n");
     assert_int_equal(run_mft("fit gent-schultz dup.csv", out, sizeof out), 1);
-    check_contains(out, "dup.csv:4: duplicate row: velocity_m_s = 1e-06 is also at line 2");
+    support_check_contains(out, "dup.csv:4: duplicate row: velocity_m_s = 1e-06 is also at line 2");
     write_file("neg.csv", "velocity_m_s,pull_off_N\n1e-6,0.05\n-1e-5,0.06\n1e-4,0.08\n");
     char args[1024];
     snprintf(args, sizeof args, "fit rate neg.csv '%s'", SMOOTH_INI);
     assert_int_equal(run_mft(args, out, sizeof out), 1);
-    check_contains(out, "neg.csv:3: velocity_m_s = -1e-5 must be > 0");
+    support_check_contains(out, "neg.csv:3: velocity_m_s = -1e-5 must be > 0");
     write_file("hdr.csv", "velocity,G\n1e-6,0.05\n");
     assert_int_equal(run_mft("fit gent-schultz hdr.csv", out, sizeof out), 1);
-    check_contains(out, "hdr.csv:1: header 'velocity,G'");
+    support_check_contains(out, "hdr.csv:1: header 'velocity,G'");
     write_file("few.csv", "velocity_m_s,energy_release_rate_J_m2\n1e-6,0.05\n1e-5,0.06\n"
                           "1e-4,0.08\n");
     assert_int_equal(run_mft("fit gent-schultz few.csv", out, sizeof out), 1);
-    check_contains(out, "few.csv: 3 data points, but this fit needs at least 4");
+    support_check_contains(out, "few.csv: 3 data points, but this fit needs at least 4");
     assert_int_equal(run_mft("fit jkr missing.csv --radius 70mm", out, sizeof out), 1);
-    check_contains(out, "missing.csv: cannot open");
+    support_check_contains(out, "missing.csv: cannot open");
 }
 
 int main(void) {
@@ -402,5 +362,5 @@ int main(void) {
         cmocka_unit_test(test_usage_errors),
         cmocka_unit_test(test_data_errors),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, support_tmp_setup, support_tmp_teardown);
 }

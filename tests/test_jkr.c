@@ -9,16 +9,15 @@
 #include <gsl/gsl_integration.h>
 
 #include "mft/jkr.h"
+#include "support.h"
+
+/* the compared expression names itself in the message */
+#define assert_rel(got, want, tol) support_assert_rel((got), (want), (tol), #got)
 
 #define PI 3.14159265358979323846
 
 /* paper's material and lens (MODEL.md section 8) */
 static const double E_STAR = 0.83e6, DGAMMA = 0.037, R_LENS = 0.07;
-
-static void assert_rel(double got, double want, double tol) {
-    const double err = fabs(got - want) / fmax(fabs(want), 1e-300);
-    if (!(err <= tol)) fail_msg("got %.17g want %.17g (rel err %.3g > %.3g)", got, want, err, tol);
-}
 
 static void test_scales_match_dimensional_jkr(void **state) {
     (void)state;

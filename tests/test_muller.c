@@ -15,12 +15,7 @@
 #include "mft/material.h"
 #include "mft/muller.h"
 #include "oracle.h"
-
-static void assert_rel(double got, double want, double tol, const char *what) {
-    const double err = fabs(got - want) / fmax(fabs(want), 1e-300);
-    if (!(err <= tol))
-        fail_msg("%s: got %.17g want %.17g (rel err %.3g > %.3g)", what, got, want, err, tol);
-}
+#include "support.h"
 
 static void start_at_load(double F_bar, double *a, double *d) {
     *a = mft_jkr_a_bar_from_load_bar(F_bar);
@@ -55,9 +50,9 @@ static void test_against_oracle(void **state) {
                 const mft_muller_summary *s = mft_muller_path_summary(p);
                 char what[96];
                 snprintf(what, sizeof what, "n=%g K=%g F=%g pull-off", ns[i], Ks[j], Fs[k]);
-                assert_rel(s->pull_off_bar, o.pull_off_bar, 1e-8, what);
+                support_assert_rel(s->pull_off_bar, o.pull_off_bar, 1e-8, what);
                 snprintf(what, sizeof what, "n=%g K=%g F=%g detach", ns[i], Ks[j], Fs[k]);
-                assert_rel(s->delta_bar_detach, o.delta_bar_detach, 1e-8, what);
+                support_assert_rel(s->delta_bar_detach, o.delta_bar_detach, 1e-8, what);
                 snprintf(what, sizeof what, "n=%g K=%g F=%g work", ns[i], Ks[j], Fs[k]);
                 assert_true(fabs(s->work_bar - o.work_bar) <= 1e-8 * fmax(1.0, fabs(o.work_bar)));
                 snprintf(what, sizeof what, "n=%g K=%g F=%g pull-off approach", ns[i], Ks[j], Fs[k]);
@@ -77,9 +72,9 @@ static void test_tight_tolerance_converges(void **state) {
     assert_int_equal(oracle_muller(0.25, 1.2, a, d, 1e-14, &o), 0);
     assert_int_equal(mft_muller_path_solve(p, 0.25, 1.2, a, d, 1e-13), MFT_OK);
     const mft_muller_summary *s = mft_muller_path_summary(p);
-    assert_rel(s->pull_off_bar, o.pull_off_bar, 1e-11, "pull-off");
-    assert_rel(s->delta_bar_detach, o.delta_bar_detach, 1e-11, "detach");
-    assert_rel(s->delta_bar_pull_off, o.delta_bar_pull_off, 1e-9, "pull-off approach");
+    support_assert_rel(s->pull_off_bar, o.pull_off_bar, 1e-11, "pull-off");
+    support_assert_rel(s->delta_bar_detach, o.delta_bar_detach, 1e-11, "detach");
+    support_assert_rel(s->delta_bar_pull_off, o.delta_bar_pull_off, 1e-9, "pull-off approach");
 }
 
 /* A start off the equilibrium branch (G < Δγ0) first sticks, then detaches; and one with
@@ -93,8 +88,8 @@ static void test_off_equilibrium_starts(void **state) {
         assert_int_equal(mft_muller_path_solve(p, 0.25, 1.0, starts[k][0], starts[k][1], 0.0),
                          MFT_OK);
         const mft_muller_summary *s = mft_muller_path_summary(p);
-        assert_rel(s->pull_off_bar, o.pull_off_bar, 1e-8, "pull-off");
-        assert_rel(s->delta_bar_detach, o.delta_bar_detach, 1e-8, "detach");
+        support_assert_rel(s->pull_off_bar, o.pull_off_bar, 1e-8, "pull-off");
+        support_assert_rel(s->delta_bar_detach, o.delta_bar_detach, 1e-8, "detach");
         assert_true(fabs(s->work_bar - o.work_bar) <= 1e-8 * fmax(1.0, fabs(o.work_bar)));
     }
 }
@@ -195,9 +190,9 @@ static void test_dense_output_matches_work(void **state) {
         gsl_integration_qags(&f, s->delta_bar_detach, s->delta_bar_start, 0.0, 1e-12, 2000, w,
                              &result, &abserr);
         gsl_integration_workspace_free(w);
-        assert_rel(result, s->work_bar, 1e-9, "dense work");
+        support_assert_rel(result, s->work_bar, 1e-9, "dense work");
         /* and the dense path reaches the pull-off value at its location */
-        assert_rel(-dense_load(s->delta_bar_pull_off, &ctx), s->pull_off_bar, 1e-8, "dense po");
+        support_assert_rel(-dense_load(s->delta_bar_pull_off, &ctx), s->pull_off_bar, 1e-8, "dense po");
     }
 }
 
@@ -224,8 +219,8 @@ static void test_beta_from_velocity(void **state) {
         const double beta = mft_beta_from_velocity(&m, V[k], 0.8);
         const double direct = pow(6.0 / 3.14159265358979323846, 1.0 / 3.0) *
                               pow(4.0 * 31.0 / 9.0, 4.0) * 0.8 * V[k];
-        assert_rel(beta, direct, 1e-14, "beta formula");
-        assert_rel(beta, want[k], 1e-3, "paper's beta");
+        support_assert_rel(beta, direct, 1e-14, "beta formula");
+        support_assert_rel(beta, want[k], 1e-3, "paper's beta");
     }
     assert_true(isnan(mft_beta_from_velocity(&m, -1.0, 0.8)));
     assert_true(isnan(mft_beta_from_velocity(&m, 1e-6, 0.0)));
@@ -233,7 +228,7 @@ static void test_beta_from_velocity(void **state) {
     assert_true(isnan(mft_beta_from_velocity(&bad_n, 1e-6, 1.0)));
     /* K for an asperity of 105 um at the slowest rate */
     const double K = mft_muller_K(&m, 105e-6, mft_beta_from_velocity(&m, 0.2e-6, 0.8));
-    assert_rel(K, cbrt(0.037 / (105e-6 * 0.83e6)) / mft_beta_from_velocity(&m, 0.2e-6, 0.8),
+    support_assert_rel(K, cbrt(0.037 / (105e-6 * 0.83e6)) / mft_beta_from_velocity(&m, 0.2e-6, 0.8),
                1e-15, "K");
 }
 
