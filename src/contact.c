@@ -9,6 +9,7 @@
  * Muller path the integrated work W_i. So the loop area H = Σ F0_i δ0_i [P(ā_max,i) − P(ā_in) −
  * W_i] needs no quadrature of samples; for elastic unloading it reduces to (contacts) × EAH. */
 #include <math.h>
+#include <stdint.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -382,15 +383,43 @@ static size_t last_touching(const mft_contact *c, double x) {
     return lo;
 }
 
+/* Upper bound of the equilibrium load over the contact intervals ja .. jb (Δ from g_ja to
+ * right): each contact's load grows with Δ, so the contacts touching at g_ja contribute at
+ * most their load at right, and those jumping in later at most max(0, their load at right). */
+static double load_bound(const mft_contact *c, size_t ja, size_t jb, double right) {
+    double U = 0.0;
+    for (size_t i = 0; i <= jb; ++i) {
+        const double d_bar = (right - c->gap_m[i]) / c->delta0_m[i];
+        const double a_bar = mft_jkr_a_bar_from_delta_bar(d_bar);
+        const double F = c->F0_N[i] * mft_jkr_load_bar(a_bar, d_bar);
+        U += i <= ja ? F : fmax(F, 0.0);
+    }
+    return U;
+}
+
+/* The first contact interval in ja .. jb whose load reaches the target (interval j: Δ in
+ * [g_j, g_{j+1}), contacts 0 .. j; interval K ends at x, a known crossing), or SIZE_MAX.
+ * Ranges whose bound stays below the target are discarded whole; the rest are halved. */
+static size_t first_interval(const mft_contact *c, size_t ja, size_t jb, size_t K, double x,
+                             double target) {
+    const double right = jb == K ? x : c->gap_m[jb + 1];
+    if (load_bound(c, ja, jb, right) < target) return SIZE_MAX;
+    if (ja == jb) {
+        load_target lt = {c, ja + 1, target};
+        return load_excess(right, &lt) >= 0.0 ? ja : SIZE_MAX;
+    }
+    const size_t m = ja + (jb - ja) / 2;
+    const size_t left = first_interval(c, ja, m, K, x, target);
+    return left != SIZE_MAX ? left : first_interval(c, m + 1, jb, K, x, target);
+}
+
 /* First Δ where the equilibrium load reaches target_N.
  *
- * F(Δ) increases between contact events and steps down by J_i = 8/9 F0_i when asperity i
- * jumps in at g_i, so a crossing of the whole function (Brent, O(log) evaluations) may not be
- * the first. With k the event interval of a crossing, an earlier interval k' < k can only
- * reach the target if F(g_k) + Σ_{j=k'+1..k} J_j >= target (each interval's right end is
- * below the next interval's start plus its jump): walking back while that bound allows, and
- * evaluating exactly only there, finds the first crossing in O(N) evaluations of the load
- * instead of O(N²) for a scan of every interval. */
+ * F(Δ) increases between contact events and steps down by 8/9 F0_i when asperity i jumps in
+ * at g_i, so a crossing of the whole function (Brent) may not be the first one. The first
+ * crossing lies in the first contact interval whose load reaches the target; ranges of
+ * intervals are excluded with an upper bound of the load over them (load_bound), so only a
+ * few O(N) evaluations are made instead of one per interval (O(N²)). */
 static mft_status first_approach_at_load(const mft_contact *c, double target_N, double *out_m,
                                          mft_error *err) {
     gsl_root_fsolver *solver = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
@@ -417,36 +446,16 @@ static mft_status first_approach_at_load(const mft_contact *c, double target_N, 
                                 target_N);
         goto done;
     }
-    size_t k = last_touching(c, x);
-    /* an earlier crossing? */
-    for (int restart = 1; restart;) {
-        restart = 0;
-        load_target lt = {c, k + 1, target_N};
-        const double F_k = load_excess(c->gap_m[k], &lt) + target_N;
-        double bound = F_k + (8.0 / 9.0) * c->F0_N[k];
-        for (size_t kk = k; kk-- > 0 && bound >= target_N;) {
-            load_target prev = {c, kk + 1, target_N};
-            if (load_excess(c->gap_m[kk + 1], &prev) >= 0.0) {
-                k = kk;
-                restart = 1;
-                break;
-            }
-            bound += (8.0 / 9.0) * c->F0_N[kk];
-        }
-    }
+    const size_t K = last_touching(c, x);
+    size_t k = first_interval(c, 0, K, K, x, target_N);
+    if (k == SIZE_MAX) k = K; /* the crossing at x itself (reached at its interval's end) */
     /* the crossing inside interval k, with its contacts 0..k */
     load_target lt = {c, k + 1, target_N};
     const double a = c->gap_m[k];
-    double b;
-    if (k + 1 < c->count && load_excess(c->gap_m[k + 1], &lt) >= 0.0) {
-        b = c->gap_m[k + 1];
-    } else {
-        b = k + 1 < c->count ? c->gap_m[k + 1] : a + c->delta0_m[k];
-        for (double st = c->delta0_m[k]; load_excess(b, &lt) < 0.0; st *= 2.0) b = a + st;
-    }
+    const double b = k == K ? x : c->gap_m[k + 1];
     if (load_excess(a, &lt) >= 0.0)
         x = a;
-    else if (!brent_root(solver, &lt, a, b, &x))
+    else if (b > a && load_excess(b, &lt) >= 0.0 && !brent_root(solver, &lt, a, b, &x))
         status = mft__error_set(err, MFT_ERR_NUMERIC, "contact: no bracket for load %g N",
                                 target_N);
     *out_m = x;

@@ -346,6 +346,72 @@ static void test_rough_pull_off_is_the_minimum(void **state) {
     mft_surface_free(s);
 }
 
+/* Δ_max is the *first* approach where F reaches F_max: checked against a brute-force walk over
+ * every contact interval, written here from the gaps and the closed-form equilibrium load
+ * (F(Δ) rises between jump-ins and steps down by 8/9 F0 at each). Loads are chosen just
+ * above a local maximum of F, where a crossing search that is not careful finds a later one. */
+static double load_of(const mft_surface *s, const double *gap, double delta, size_t limit) {
+    const double *R = mft_surface_radius_m(s);
+    double F = 0.0;
+    for (size_t i = 0; i < mft_surface_count(s); ++i) {
+        if (gap[i] > delta || i >= limit) continue;
+        mft_jkr_scales sc;
+        mft_jkr_scales_compute(R[i], PAPER.reduced_modulus_Pa, PAPER.work_of_adhesion_J_m2, &sc);
+        const double a = mft_jkr_a_bar_from_delta_bar((delta - gap[i]) / sc.delta0_m);
+        F += sc.F0_N * (4 * a * a * a - 4 * a * sqrt(a));
+    }
+    return F;
+}
+
+static int by_gap(const void *x, const void *y) {
+    const double a = **(const double *const *)x, b = **(const double *const *)y;
+    return (a > b) - (a < b);
+}
+
+static void test_first_crossing_of_max_load(void **state) {
+    (void)state;
+    /* a small lens so the contacts come one by one with visible jumps */
+    const double lens = 5e-3;
+    const mft_surface_spec spec = {MFT_SURFACE_RANDOM, 3e-3, 2e7, 40e-6, 1e-6, 100e-6, 110e-6, NULL};
+    mft_error err = {0};
+    mft_surface *s = mft_surface_generate(&spec, lens, 9, &err);
+    const size_t n = mft_surface_count(s);
+    double *gap = malloc(n * sizeof *gap);
+    gaps_of(s, lens, gap);
+    const double **order = malloc(n * sizeof *order);
+    for (size_t i = 0; i < n; ++i) order[i] = &gap[i];
+    qsort(order, n, sizeof *order, by_gap);
+    /* local maxima of F: the left limits just before the 2nd .. 30th jump-in */
+    mft_contact *c = mft_contact_create(s, &PAPER, lens, 50, &err);
+    int checked = 0;
+    for (size_t k = 1; k < 30 && k < n; ++k) {
+        const double g_next = *order[k];
+        if (!(g_next > *order[k - 1])) continue;
+        const double peak = load_of(s, gap, nextafter(g_next, 0.0), n);
+        if (!(peak > 0.0)) continue;
+        const double target = peak * (1.0 - 1e-9); /* reached just before the jump */
+        mft_loading_result L;
+        assert_int_equal(mft_contact_load(c, target, &L, &err), MFT_OK);
+        /* brute force: first interval whose right end reaches the target */
+        double first = NAN;
+        for (size_t j = 0; j < n && isnan(first); ++j) {
+            const double lo = *order[j], hi = j + 1 < n ? *order[j + 1] : INFINITY;
+            if (isfinite(hi) && load_of(s, gap, nextafter(hi, 0.0), n) < target) continue;
+            first = lo; /* the crossing is in [lo, hi) */
+            (void)hi;
+        }
+        assert_true(L.delta_max_m >= first);
+        if (!(L.delta_max_m < g_next)) fail_msg("k=%zu: delta_max %.17g, next jump-in %.17g, first interval starts %.17g; target %.17g, F(delta_max) %.17g, F(first) %.17g", k, L.delta_max_m, g_next, first, target, L.load_at_max_N, load_of(s, gap, first, n));
+        assert_true(fabs(L.load_at_max_N - target) <= 1e-9 * target);
+        ++checked;
+    }
+    assert_true(checked >= 10);
+    mft_contact_free(c);
+    free(order);
+    free(gap);
+    mft_surface_free(s);
+}
+
 /* With more contacts than curve points the releases are not samples; the elastic pull-off
  * (just before some release) must come out the same as when every release is sampled. */
 static void test_elastic_pull_off_without_release_samples(void **state) {
@@ -453,6 +519,7 @@ int main(void) {
         cmocka_unit_test(test_rough_pull_off_is_the_minimum),
         cmocka_unit_test(test_rough_results_converge),
         cmocka_unit_test(test_elastic_pull_off_without_release_samples),
+        cmocka_unit_test(test_first_crossing_of_max_load),
         cmocka_unit_test(test_bad_calls),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
