@@ -2,18 +2,20 @@
 # scripts/setup.sh: install what is missing (Debian 12, as root), build, then
 #   reference  reproduce the paper's figures into results/ (runs, figures, report.md)
 #   test       run the whole test suite (strict warnings as errors, then ASan+UBSan, then
-#              valgrind memcheck)
+#              valgrind memcheck, then each fuzz harness over its seed corpus)
 # Usage: bash scripts/setup.sh reference|test
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 PACKAGES=(build-essential cmake pkg-config libgsl-dev libinih-dev libcjson-dev
           libudunits2-dev libcmocka-dev gnuplot-nox valgrind)
+# the test command also fuzzes (briefly) with clang's libFuzzer
+FUZZ_PACKAGES=(clang libclang-rt-14-dev)
 JOBS=$(nproc 2>/dev/null || echo 2)
 
-install_missing() {
+install_missing() { # [extra packages...]
     local missing=()
-    for p in "${PACKAGES[@]}"; do
+    for p in "${PACKAGES[@]}" "$@"; do
         dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" ||
             missing+=("$p")
     done
@@ -42,7 +44,7 @@ reference)
     ./build/mft paper --force -o results   # --force: a second set-up replaces the results
     ;;
 test)
-    install_missing
+    install_missing "${FUZZ_PACKAGES[@]}"
     build build -DMFT_WERROR=ON
     (cd build && ctest --output-on-failure -j "$JOBS")
     echo "setup: the same suite under AddressSanitizer + UndefinedBehaviorSanitizer"
@@ -50,6 +52,8 @@ test)
     (cd build-asan && ctest --output-on-failure -j "$JOBS")
     echo "setup: the library's tests and the command under valgrind memcheck"
     bash tests/valgrind.sh build
+    echo "setup: every parser's fuzz harness once over its seed corpus (fuzz/README.md)"
+    MFT_FUZZ_BUILD="$PWD/build-fuzz" bash fuzz/run.sh 0
     ;;
 *)
     echo "usage: bash scripts/setup.sh reference|test" >&2

@@ -505,6 +505,10 @@ static const char *const csv_names[CSV_FIELDS] = {"x_m", "y_m", "height_m", "rad
 #define CSV_QUOTE_MAX 64
 /* A UTF-8 byte-order mark, as spreadsheet programs write at the start of a CSV. */
 #define UTF8_BOM "\xEF\xBB\xBF"
+/* Name in messages of a buffer parsed without one (mft_surface_parse_csv). */
+#define CSV_UNNAMED "(surface CSV)"
+/* First read size of a CSV file, grown by doubling. */
+#define CSV_READ_CHUNK 65536
 
 static int is_blank_char(char c) { return c == ' ' || c == '\t'; }
 
@@ -597,65 +601,132 @@ static mft_status csv_parse_row(const char *path, size_t lineno, char *line, siz
     return mft_surface_add(s, v[0], v[1], v[2], v[3], err);
 }
 
-/* Reads every line of f into s. */
-static mft_status csv_read_stream(FILE *f, const char *path, mft_surface *s, mft_error *err) {
-    char *line = NULL;
-    size_t line_cap = 0, lineno = 0, first_blank = 0;
-    mft_status st = MFT_OK;
-    for (;;) {
-        errno = 0;
-        const ssize_t got = getline(&line, &line_cap, f);
-        if (got < 0) {
-            const int e = errno;
-            if (!feof(f) || ferror(f))
-                st = mft__error_set(err, e == ENOMEM ? MFT_ERR_NOMEM : MFT_ERR_IO,
-                                    "%s:%zu: cannot read: %s", path, lineno + 1,
-                                    strerror(e ? e : EIO));
-            break;
-        }
+/* Reads every line of text (writable, len bytes followed by a NUL) into s. Lines end at '\n'
+ * (a last line may lack it) and lose one '\r' before it; each line's end is overwritten with
+ * a NUL in place, so that a row can be cut for strtod. */
+static mft_status csv_parse_text(char *text, size_t len, const char *name, mft_surface *s,
+                                 mft_error *err) {
+    size_t lineno = 0, first_blank = 0;
+    char *pos = text, *const text_end = text + len;
+    while (pos < text_end) {
+        char *newline = memchr(pos, '\n', (size_t)(text_end - pos));
+        char *const line_end = newline ? newline : text_end;
+        char *line = pos;
+        size_t line_len = (size_t)(line_end - line);
+        pos = newline ? newline + 1 : text_end;
         ++lineno;
-        size_t len = (size_t)got;
-        if (memchr(line, '\0', len) != NULL) {
-            st = mft__error_set(err, MFT_ERR_PARSE, "%s:%zu: NUL byte in the line (not a text "
-                                "CSV)", path, lineno);
-            break;
-        }
-        if (len > 0 && line[len - 1] == '\n') line[--len] = '\0';
-        if (len > 0 && line[len - 1] == '\r') line[--len] = '\0';
-        char *text = line;
+        MFT__RETURN_IF(memchr(line, '\0', line_len) != NULL, err, MFT_ERR_PARSE,
+                       "%s:%zu: NUL byte in the line (not a text CSV)", name, lineno);
+        *line_end = '\0'; /* the '\n', or the NUL after the text */
+        if (line_len > 0 && line[line_len - 1] == '\r') line[--line_len] = '\0';
         if (lineno == 1) {
-            if (len >= 3 && memcmp(text, UTF8_BOM, 3) == 0) {
-                text += 3;
-                len -= 3;
+            if (line_len >= 3 && memcmp(line, UTF8_BOM, 3) == 0) {
+                line += 3;
+                line_len -= 3;
             }
-            st = csv_check_header(path, text, len, err);
-            if (st != MFT_OK) break;
+            MFT__TRY(csv_check_header(name, line, line_len, err));
             continue;
         }
-        const char *a = text, *b = text + len;
+        const char *a = line, *b = line + line_len;
         trim(&a, &b);
         if (a == b) {
             if (first_blank == 0) first_blank = lineno;
             continue;
         }
-        if (first_blank != 0) {
-            st = mft__error_set(err, MFT_ERR_PARSE,
-                                "%s:%zu: blank line inside the data (line %zu has a row after "
-                                "it); only trailing blank lines are allowed",
-                                path, first_blank, lineno);
-            break;
-        }
-        st = csv_parse_row(path, lineno, text, len, s, err);
-        if (st != MFT_OK) break;
+        MFT__RETURN_IF(first_blank != 0, err, MFT_ERR_PARSE,
+                       "%s:%zu: blank line inside the data (line %zu has a row after it); only "
+                       "trailing blank lines are allowed",
+                       name, first_blank, lineno);
+        MFT__TRY(csv_parse_row(name, lineno, line, line_len, s, err));
     }
-    free(line);
-    if (st != MFT_OK) return st;
     MFT__RETURN_IF(lineno == 0, err, MFT_ERR_PARSE,
                    "%s: empty file, expected the header '" CSV_HEADER "' and asperity rows",
-                   path);
+                   name);
     MFT__RETURN_IF(s->count == 0, err, MFT_ERR_PARSE,
-                   "%s: no asperity after the header (expected rows of " CSV_HEADER ")", path);
+                   "%s: no asperity after the header (expected rows of " CSV_HEADER ")", name);
     return MFT_OK;
+}
+
+/* The parser behind both entry points: text is writable, len bytes followed by a NUL, and is
+ * cut in place; name is for messages. */
+static mft_surface *csv_parse_owned(char *text, size_t len, const char *name, mft_error *err) {
+    mft_surface *s = mft_surface_create(CSV_INITIAL_CAPACITY);
+    locale_t c_locale = newlocale(LC_ALL_MASK, "C", (locale_t)0);
+    if (s == NULL || c_locale == (locale_t)0) {
+        if (c_locale != (locale_t)0) freelocale(c_locale);
+        mft_surface_free(s);
+        mft__error_set(err, MFT_ERR_NOMEM, "%s: out of memory", name);
+        return NULL;
+    }
+    const locale_t previous = uselocale(c_locale);
+    const mft_status status = csv_parse_text(text, len, name, s, err);
+    uselocale(previous);
+    freelocale(c_locale);
+    if (status != MFT_OK) {
+        mft_surface_free(s);
+        return NULL;
+    }
+    mft__error_clear(err);
+    return s;
+}
+
+mft_surface *mft_surface_parse_csv(const char *text, size_t len, const char *name,
+                                   mft_error *err) {
+    if (name == NULL) name = CSV_UNNAMED;
+    if (text == NULL && len > 0) {
+        mft__error_set(err, MFT_ERR_INVALID, "%s: text is NULL but len is %zu", name, len);
+        return NULL;
+    }
+    /* A writable, NUL-terminated copy: rows are cut in place for strtod, and the caller's text
+     * need not be terminated. */
+    char *copy = len < SIZE_MAX ? malloc(len + 1) : NULL;
+    if (copy == NULL) {
+        mft__error_set(err, MFT_ERR_NOMEM, "%s: out of memory", name);
+        return NULL;
+    }
+    if (len > 0) memcpy(copy, text, len);
+    copy[len] = '\0';
+    mft_surface *s = csv_parse_owned(copy, len, name, err);
+    free(copy);
+    return s;
+}
+
+/* The whole of an open file, binary-safe (*len bytes, any of them may be NUL, and room for one
+ * more: the buffer is grown before every read that would start full, so the last read, which
+ * returns 0, leaves n < cap); NULL with err on a read error or when memory runs out. */
+static char *read_whole_file(FILE *f, const char *path, size_t *len, mft_error *err) {
+    size_t cap = CSV_READ_CHUNK, n = 0;
+    char *buf = malloc(cap);
+    if (buf == NULL) {
+        mft__error_set(err, MFT_ERR_NOMEM, "%s: out of memory", path);
+        return NULL;
+    }
+    for (;;) {
+        if (n == cap) {
+            char *grown = cap <= SIZE_MAX / 2 ? realloc(buf, cap * 2) : NULL;
+            if (grown == NULL) {
+                free(buf);
+                mft__error_set(err, MFT_ERR_NOMEM, "%s: out of memory for %zu bytes", path, n);
+                return NULL;
+            }
+            buf = grown;
+            cap *= 2;
+        }
+        errno = 0;
+        const size_t got = fread(buf + n, 1, cap - n, f);
+        n += got;
+        if (got > 0) continue;
+        if (ferror(f)) {
+            const int e = errno;
+            free(buf);
+            mft__error_set(err, MFT_ERR_IO, "%s: cannot read: %s", path,
+                           strerror(e ? e : EIO));
+            return NULL;
+        }
+        break; /* end of file */
+    }
+    *len = n;
+    return buf;
 }
 
 mft_surface *mft_surface_read_csv(const char *path, mft_error *err) {
@@ -663,7 +734,7 @@ mft_surface *mft_surface_read_csv(const char *path, mft_error *err) {
         mft__error_set(err, MFT_ERR_INVALID, "surface: no CSV file name given");
         return NULL;
     }
-    FILE *f = fopen(path, "r");
+    FILE *f = fopen(path, "rb");
     if (f == NULL) {
         mft__error_set(err, MFT_ERR_IO, "%s: cannot open: %s", path, strerror(errno));
         return NULL;
@@ -675,25 +746,13 @@ mft_surface *mft_surface_read_csv(const char *path, mft_error *err) {
         mft__error_set(err, MFT_ERR_IO, "%s: cannot read: %s", path, strerror(EISDIR));
         return NULL;
     }
-    mft_surface *s = mft_surface_create(CSV_INITIAL_CAPACITY);
-    locale_t c_locale = newlocale(LC_ALL_MASK, "C", (locale_t)0);
-    if (s == NULL || c_locale == (locale_t)0) {
-        if (c_locale != (locale_t)0) freelocale(c_locale);
-        mft_surface_free(s);
-        fclose(f);
-        mft__error_set(err, MFT_ERR_NOMEM, "%s: out of memory", path);
-        return NULL;
-    }
-    const locale_t previous = uselocale(c_locale);
-    const mft_status status = csv_read_stream(f, path, s, err);
-    uselocale(previous);
-    freelocale(c_locale);
+    size_t len = 0;
+    char *text = read_whole_file(f, path, &len, err);
     fclose(f); /* read-only: nothing to lose at close */
-    if (status != MFT_OK) {
-        mft_surface_free(s);
-        return NULL;
-    }
-    mft__error_clear(err);
+    if (text == NULL) return NULL;
+    text[len] = '\0'; /* the room read_whole_file leaves */
+    mft_surface *s = csv_parse_owned(text, len, path, err); /* in place: no second copy */
+    free(text);
     return s;
 }
 

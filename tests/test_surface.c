@@ -4,7 +4,8 @@
  * failures of an unreachable density; spec validation; the asperity CSV: exact write/read round
  * trip, deterministic bytes, accepted variants (CRLF, spaces, trailing blank lines, long lines)
  * and a table of malformed files, each checked for its status and for a message naming the
- * file, line and field. */
+ * file, line and field; the buffer entry point (mft_surface_parse_csv) against the file reader,
+ * embedded NUL bytes and input that is not NUL-terminated. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -693,6 +694,110 @@ static void test_csv_errors(void **state) {
     }
 }
 
+/* The buffer entry point is the file reader's parser: the same asperities from the same bytes,
+ * the same messages with the given name, and no reliance on a terminating NUL. */
+static void test_csv_parse_buffer(void **state) {
+    (void)state;
+    const mft_surface_spec spec = paper_spec(MFT_SURFACE_LATTICE);
+    char path[512];
+    tmp_path(path, sizeof path, "buf.csv");
+    mft_error err;
+    mft_surface *a = generate_ok(&spec, 7);
+    assert_int_equal(mft_surface_write_csv(a, path, &err), MFT_OK);
+    size_t len;
+    char *text = read_all(path, &len);
+    mft_surface *from_file = mft_surface_read_csv(path, &err);
+    if (from_file == NULL) fail_msg("read failed: %s", err.message);
+    mft_surface *from_text = mft_surface_parse_csv(text, len, "buf", &err);
+    if (from_text == NULL) fail_msg("parse failed: %s", err.message);
+    assert_int_equal(err.status, MFT_OK);
+    assert_string_equal(err.message, "");
+    assert_true(mft_surface_count(from_text) > 100);
+    assert_true(same_arrays(a, from_text));
+    assert_true(same_arrays(from_file, from_text));
+    mft_surface_free(from_file);
+    mft_surface_free(from_text);
+    free(text);
+    mft_surface_free(a);
+
+    /* every malformed case of the table fails the same way, named as given */
+    for (size_t k = 0; k < sizeof bad_csv / sizeof bad_csv[0]; ++k) {
+        const csv_case *c = &bad_csv[k];
+        mft_surface *s = mft_surface_parse_csv(c->text, c->len, "surf.csv", &err);
+        if (s != NULL) {
+            mft_surface_free(s);
+            fail_msg("case '%s': parse succeeded", c->name);
+        }
+        assert_int_equal(err.status, c->status);
+        check_contains(err.message, c->fragment1);
+        if (c->fragment2) check_contains(err.message, c->fragment2);
+    }
+
+    /* files around the reader's first read size (64 KiB) and its doublings: one row padded
+     * with zeros to the exact size, read in full (the NUL after the text fits in every case) */
+    static const size_t sizes[] = {65535, 65536, 65537, 131072};
+    for (size_t k = 0; k < sizeof sizes / sizeof sizes[0]; ++k) {
+        const size_t want = sizes[k];
+        char *big = malloc(want + 1);
+        assert_non_null(big);
+        const char *head = "x_m,y_m,height_m,radius_m\n0.5";
+        const char *tail = ",0,1e-5,1e-4\n";
+        const size_t hl = strlen(head), tl = strlen(tail);
+        memcpy(big, head, hl);
+        memset(big + hl, '0', want - hl - tl);
+        memcpy(big + want - tl, tail, tl);
+        write_text(path, big, want);
+        mft_surface *f = mft_surface_read_csv(path, &err);
+        if (f == NULL) fail_msg("size %zu: read failed: %s", want, err.message);
+        mft_surface *t = mft_surface_parse_csv(big, want, path, &err);
+        if (t == NULL) fail_msg("size %zu: parse failed: %s", want, err.message);
+        assert_int_equal(mft_surface_count(f), 1);
+        assert_true(mft_surface_x_m(f)[0] == 0.5);
+        assert_true(same_arrays(f, t));
+        mft_surface_free(f);
+        mft_surface_free(t);
+        free(big);
+    }
+
+    /* no name, no text */
+    assert_null(mft_surface_parse_csv(NULL, 0, NULL, &err));
+    assert_int_equal(err.status, MFT_ERR_PARSE);
+    check_contains(err.message, "(surface CSV): empty file");
+    assert_null(mft_surface_parse_csv(NULL, 3, "x", &err));
+    assert_int_equal(err.status, MFT_ERR_INVALID);
+}
+
+/* A NUL byte anywhere is an error naming its line, also in the last line without '\n' and in
+ * the header; the text is read up to len only. */
+static void test_csv_parse_buffer_bytes(void **state) {
+    (void)state;
+    mft_error err;
+    static const char nul_last[] = HDR ROW "0,0,4e-5,1e-4\0";
+    assert_null(mft_surface_parse_csv(nul_last, sizeof nul_last - 1, "n.csv", &err));
+    assert_int_equal(err.status, MFT_ERR_PARSE);
+    check_contains(err.message, "n.csv:3: NUL byte");
+    static const char nul_header[] = "x_m,y_m\0,height_m,radius_m\n" ROW;
+    assert_null(mft_surface_parse_csv(nul_header, sizeof nul_header - 1, "n.csv", &err));
+    check_contains(err.message, "n.csv:1: NUL byte");
+
+    /* not NUL-terminated: the bytes after len (here a fifth field) are never looked at */
+    const char body[] = HDR "1e-3,2e-3,4e-5,1e-4,9\n";
+    const size_t len = sizeof body - 1 - 3; /* up to "1e-4" */
+    char *exact = malloc(len);
+    assert_non_null(exact);
+    memcpy(exact, body, len); /* a heap block of exactly len bytes: ASan sees any over-read */
+    mft_surface *s = mft_surface_parse_csv(exact, len, "t.csv", &err);
+    if (s == NULL) fail_msg("parse failed: %s", err.message);
+    assert_int_equal(mft_surface_count(s), 1);
+    assert_true(mft_surface_x_m(s)[0] == 1e-3 && mft_surface_radius_m(s)[0] == 1e-4);
+    mft_surface_free(s);
+    /* cut inside the last number: "1e-" is not a number */
+    s = mft_surface_parse_csv(exact, len - 1, "t.csv", &err);
+    assert_null(s);
+    check_contains(err.message, "t.csv:2: field 4 (radius_m) = '1e-' is not a number");
+    free(exact);
+}
+
 static void test_csv_bad_paths(void **state) {
     (void)state;
     mft_error err;
@@ -734,6 +839,8 @@ int main(void) {
         cmocka_unit_test(test_csv_accepted_variants),
         cmocka_unit_test(test_csv_errors),
         cmocka_unit_test(test_csv_bad_paths),
+        cmocka_unit_test(test_csv_parse_buffer),
+        cmocka_unit_test(test_csv_parse_buffer_bytes),
     };
     return cmocka_run_group_tests(tests, make_tmp_dir, remove_tmp_dir);
 }

@@ -80,8 +80,19 @@ mft_surface *mft_surface_generate(const mft_surface_spec *spec, double lens_radi
  * (not between rows), lines of any length. Numbers are strtod's syntax in the "C" locale
  * (whatever the application's locale), read in full; an overflow is an error, an underflow
  * keeps strtod's subnormal or zero. A missing file or a directory is MFT_ERR_IO with the
- * system's reason. NULL on failure; err is cleared on success. */
+ * system's reason. The file is read whole into memory, then parsed by the parser of
+ * mft_surface_parse_csv (one parser; messages name the file as path). NULL on failure; err is
+ * cleared on success. */
 mft_surface *mft_surface_read_csv(const char *path, mft_error *err);
+
+/* The same parser on a CSV held in memory: text of len bytes, not necessarily NUL-terminated
+ * (a NUL byte in it is an error naming its line, like any other malformed input); name is
+ * used in messages as a file name would be ("name:7: ...", NULL: "(surface CSV)"). text may
+ * be NULL when len is 0 (an empty input: an error). The text is not kept. Reentrant (the "C"
+ * locale is installed for the calling thread only). NULL on failure; err is cleared on
+ * success. */
+mft_surface *mft_surface_parse_csv(const char *text, size_t len, const char *name,
+                                   mft_error *err);
 
 /* Writes the surface as such a CSV (%.17g in the "C" locale, LF endings: exact round trip, and
  * the same bytes for the same surface), atomically (temporary file, then rename: on failure
