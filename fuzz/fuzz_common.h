@@ -13,6 +13,31 @@
 #include <stdlib.h>
 #include <string.h>
 
+#ifdef _GNU_SOURCE
+#include <sys/mman.h>
+#include <unistd.h>
+
+/* The input as a file, for the readers that take a path: an anonymous in-memory file
+ * (memfd_create) made once per process and rewritten for every input, so nothing is left on
+ * disk; returns its path, /proc/self/fd/N. (Harnesses using it define _GNU_SOURCE first.) */
+static inline const char *fuzz_as_file(const char *name, const uint8_t *data, size_t size) {
+    static int fd = -1;
+    static char path[64];
+    if (fd < 0) {
+        fd = memfd_create(name, 0);
+        if (fd < 0) __builtin_trap();
+        snprintf(path, sizeof path, "/proc/self/fd/%d", fd);
+    }
+    if (ftruncate(fd, 0) != 0) __builtin_trap();
+    for (size_t done = 0; done < size;) {
+        const ssize_t w = pwrite(fd, data + done, size - done, (off_t)done);
+        if (w <= 0) __builtin_trap();
+        done += (size_t)w;
+    }
+    return path;
+}
+#endif
+
 #define FUZZ_CHECK(cond, ...)                                                        \
     do {                                                                             \
         if (!(cond)) {                                                               \

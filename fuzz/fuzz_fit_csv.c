@@ -37,8 +37,6 @@ static const read_mode modes[] = {
     {"x", "y", 0, 0}, /* no flag, no minimum: every row that parses is kept */
 };
 
-static int memfd = -1;
-static char memfd_path[64];
 
 static void check_data(const mft_fit_data *d, const read_mode *m) {
     const size_t n = mft_fit_data_count(d);
@@ -59,17 +57,7 @@ static void check_data(const mft_fit_data *d, const read_mode *m) {
 }
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
-    if (memfd < 0) {
-        memfd = memfd_create("fuzz_fit_csv", 0);
-        if (memfd < 0) __builtin_trap();
-        snprintf(memfd_path, sizeof memfd_path, "/proc/self/fd/%d", memfd);
-    }
-    if (ftruncate(memfd, 0) != 0) __builtin_trap();
-    for (size_t done = 0; done < size;) {
-        const ssize_t w = pwrite(memfd, data + done, size - done, (off_t)done);
-        if (w <= 0) __builtin_trap();
-        done += (size_t)w;
-    }
+    const char *memfd_path = fuzz_as_file("fuzz_fit_csv", data, size);
     for (size_t k = 0; k < sizeof modes / sizeof modes[0]; ++k) {
         const read_mode *m = &modes[k];
         mft_error err;

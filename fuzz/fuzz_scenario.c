@@ -33,8 +33,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 #define BASE_DIR "/fuzz/base"
 #define MAX_OVERRIDES 4
 
-static int memfd = -1;
-static char memfd_path[64], memfd_dir[64];
+static const char memfd_dir[] = "/proc/self/fd/";
 
 static char round_trip_dir[64];
 static char round_trip_path[128];
@@ -173,18 +172,7 @@ static void parse_one(const char *text, size_t len, const char *const *overrides
 
 /* The whole input from memory and from a file: the same outcome, byte for byte. */
 static void parse_and_load(const uint8_t *data, size_t size, mft_scenario *sc) {
-    if (memfd < 0) {
-        memfd = memfd_create("fuzz_scenario", 0);
-        if (memfd < 0) __builtin_trap();
-        snprintf(memfd_path, sizeof memfd_path, "/proc/self/fd/%d", memfd);
-        snprintf(memfd_dir, sizeof memfd_dir, "/proc/self/fd/");
-    }
-    if (ftruncate(memfd, 0) != 0) __builtin_trap();
-    for (size_t done = 0; done < size;) {
-        const ssize_t w = pwrite(memfd, data + done, size - done, (off_t)done);
-        if (w <= 0) __builtin_trap();
-        done += (size_t)w;
-    }
+    const char *memfd_path = fuzz_as_file("fuzz_scenario", data, size);
     char *whole = fuzz_memdup(data, size);
     mft_error e1, e2;
     const mft_status s1 = mft_scenario_parse(whole, size, memfd_path, memfd_dir, NULL, 0, sc, &e1);

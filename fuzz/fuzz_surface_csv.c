@@ -23,8 +23,6 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size);
 
 #define NAME "fuzz.csv"
 
-static int memfd = -1;
-static char memfd_path[64];
 
 static int same_doubles(const double *a, const double *b, size_t n) {
     return n == 0 || memcmp(a, b, n * sizeof *a) == 0;
@@ -33,17 +31,7 @@ static int same_doubles(const double *a, const double *b, size_t n) {
 /* The file reader on the same bytes: the same surface, or the same message. */
 static void check_file_reader(const uint8_t *data, size_t size, const mft_surface *s,
                               const mft_error *err) {
-    if (memfd < 0) {
-        memfd = memfd_create("fuzz_surface_csv", 0);
-        if (memfd < 0) __builtin_trap();
-        snprintf(memfd_path, sizeof memfd_path, "/proc/self/fd/%d", memfd);
-    }
-    if (ftruncate(memfd, 0) != 0) __builtin_trap();
-    for (size_t done = 0; done < size;) {
-        const ssize_t w = pwrite(memfd, data + done, size - done, (off_t)done);
-        if (w <= 0) __builtin_trap();
-        done += (size_t)w;
-    }
+    const char *memfd_path = fuzz_as_file("fuzz_surface_csv", data, size);
     mft_error ferr;
     mft_surface *f = mft_surface_read_csv(memfd_path, &ferr);
     FUZZ_CHECK((f == NULL) == (s == NULL), "buffer %s, file %s", s ? "ok" : err->message,
