@@ -2,7 +2,7 @@
  *
  * MODEL.md section 2 (paper eqs. (1), (2), (5)-(7)). Scales: k = πΔγ0/(6E*R), a0 = 3Rk^(1/3),
  * δ0 = a0²/(3R), F0 = 1.5πRΔγ0. The stable-branch inversion δ̄ -> ā solves 3s⁴ − 2s − δ̄ = 0 for
- * s = ā^(1/2) >= s_c = 6^(-1/3); see mft_jkr_a_bar_from_delta_bar for why Newton suffices. */
+ * s = ā^(1/2) >= s_c = 6^(-1/3); start_above gives the first iterate. */
 #include <math.h>
 
 #include "internal.h"
@@ -36,8 +36,8 @@ double mft_jkr_equilibrium_load_bar(double a_bar) {
     return 4.0 * a_bar * a_bar * a_bar - 4.0 * a_bar * sqrt(a_bar);
 }
 
-/* s_c = ā_c^(1/2) = 6^(-1/3): where d(3s⁴ − 2s)/ds = 12s³ − 2 vanishes. */
-static double fixed_grip_s(void) { return cbrt(1.0 / 6.0); }
+/* s_c = ā_c^(1/2) = 6^(-1/3): where d(3s⁴ − 2s)/ds = 12s³ − 2 vanishes; δ̄_c = 3s_c⁴ − 2s_c. */
+#define FIXED_GRIP_S 0.5503212081491045
 
 /* Newton on f(s) = 3s⁴ − 2s − δ̄ from s above the root: f is increasing and convex on
  * [s_c, ∞), so the iterates decrease monotonically onto the root without overshoot. */
@@ -59,26 +59,31 @@ static double newton_from_above(double s, double delta_bar, double s_c) {
     return s * s;
 }
 
+/* A starting point above the root of 3s⁴ − 2s = δ̄. For δ̄ >= 1 the asymptotic root
+ * s0 + 1/(6s0²), s0 = (δ̄/3)^(1/4), is above it: with 3s0⁴ = δ̄, f(s0 + ε) = ε + 12s0ε³ + 3ε⁴ > 0
+ * for ε = 1/(6s0²), and it is within 3 % of the root (a few Newton steps). Below, s = 1 is
+ * above the root since f(1) = 1 − δ̄ > 0. */
+static double start_above(double delta_bar) {
+    if (delta_bar < 1.0) return 1.0;
+    const double s0 = sqrt(sqrt(delta_bar / 3.0));
+    return s0 + 1.0 / (6.0 * s0 * s0);
+}
+
 double mft_jkr_a_bar_from_delta_bar(double delta_bar) {
-    const double s_c = fixed_grip_s();
-    const double delta_c = 3.0 * s_c * s_c * s_c * s_c - 2.0 * s_c;
-    if (!isfinite(delta_bar) || delta_bar < delta_c) return NAN;
-    /* s0 = 1 + (δ̄⁺/3)^(1/4) is above the root: f(s0) >= 1 + 10 (δ̄⁺/3)^(1/4) > 0 since
-     * (1+x)⁴ >= 1 + 4x + x⁴. */
-    return newton_from_above(1.0 + sqrt(sqrt(fmax(delta_bar, 0.0) / 3.0)), delta_bar, s_c);
+    if (!isfinite(delta_bar) || delta_bar < MFT_JKR_D_FIXED_GRIP) return NAN;
+    return newton_from_above(start_above(delta_bar), delta_bar, FIXED_GRIP_S);
 }
 
 double mft__jkr_a_bar_from_delta_bar_near(double delta_bar, double a_guess) {
-    const double s_c = fixed_grip_s();
-    const double delta_c = 3.0 * s_c * s_c * s_c * s_c - 2.0 * s_c;
     double s = sqrt(a_guess);
-    if (!(s > s_c * (1.0 + 1e-3)) || !(delta_bar >= delta_c) || !isfinite(delta_bar))
+    if (!(s > FIXED_GRIP_S * (1.0 + 1e-3)) || !(delta_bar >= MFT_JKR_D_FIXED_GRIP) ||
+        !isfinite(delta_bar))
         return mft_jkr_a_bar_from_delta_bar(delta_bar);
     const double f = 3.0 * s * s * s * s - 2.0 * s - delta_bar;
     /* from below, one Newton step lands above the root (the tangent of a convex function lies
      * below it) */
     if (f < 0.0) s -= f / (12.0 * s * s * s - 2.0);
-    return newton_from_above(s, delta_bar, s_c);
+    return newton_from_above(s, delta_bar, FIXED_GRIP_S);
 }
 
 double mft_jkr_a_bar_from_load_bar(double load_bar) {
