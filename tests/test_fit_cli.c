@@ -234,7 +234,10 @@ static void test_rate_end_to_end(void **state) {
              "--set material.gent_schultz_n=0.4 --json rate.json --write-scenario rate.ini",
              SMOOTH_INI);
     if (run_mft(args, out, sizeof out) != 0) fail_msg("%s", out);
-    support_check_contains(out, "c = 31.0000");
+    /* the printed value (12 digits) is the data's c = 31 to the fit's precision */
+    const char *printed = strstr(out, "c = ");
+    assert_non_null(printed);
+    assert_true(fabs(strtod(printed + 4, NULL) - 31.0) < 31.0 * 1e-6);
     cJSON *root = read_json("rate.json");
     static const char *const two[] = {"gent_schultz_c", "gent_schultz_n"};
     const cJSON *params = check_contract(root, two, 2, 5);
