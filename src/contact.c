@@ -5,6 +5,10 @@
  * F0_i F̄(ā_i, δ̄_i), evaluated by one function for the three branches (loading, elastic and
  * viscoelastic unloading); they differ only in how ā_i follows from δ̄_i.
  *
+ * Sums run in fixed blocks of MFT_CONTACT_BLOCK_ASPERITIES asperities (mft/contact.h): a partial
+ * per block, in index order, then the blocks in block order (sum_blocks). A part of a split
+ * cycle computes the partials of its own blocks only; the caller's block sum combines them.
+ *
  * Works are exact per contact: along the JKR branch ∫F̄ dδ̄ = P(ā₂) − P(ā₁) (mft/jkr.h), along a
  * Muller path the integrated work W_i. So the loop area H = Σ F0_i δ0_i [P(ā_max,i) − P(ā_in) −
  * W_i] needs no quadrature of samples; for elastic unloading it reduces to (contacts) × EAH. */
@@ -56,6 +60,15 @@ struct mft_contact {
     /* asperities sorted by gap (SoA) */
     size_t count;
     double *gap_m, *radius_m, *a0_m, *delta0_m, *F0_N;
+
+    /* summation blocks: all `blocks` of the surface, this part's [block_first, block_end) */
+    size_t block_size, blocks, block_first, block_end;
+    mft_contact_split split; /* sum_blocks NULL: unsplit, blocks added here */
+    size_t sample_capacity;  /* samples per branch at most */
+    size_t vector_width;     /* widest per-block vector (4 per sample) */
+    double *partials;        /* work: one vector per own block ... */
+    double *reduced;         /* ... and their sum */
+    double *block_values;    /* work: one value per block of the surface, and its gathering */
 
     /* loaded state */
     int loaded;
@@ -140,11 +153,15 @@ void mft_contact_free(mft_contact *c) {
     curve_release(&c->unload_curve);
     free(c->sample_m);
     free(c->sample_totals);
+    free(c->partials);
+    free(c->reduced);
+    free(c->block_values);
     free(c);
 }
 
-mft_contact *mft_contact_create(const mft_surface *surface, const mft_material *material,
-                                double lens_radius_m, size_t curve_points, mft_error *err) {
+static mft_contact *contact_create(const mft_surface *surface, const mft_material *material,
+                                   double lens_radius_m, size_t curve_points,
+                                   const mft_contact_split *split, mft_error *err) {
     if (surface == NULL || material == NULL) {
         mft__error_set(err, MFT_ERR_INVALID, "contact: NULL surface or material");
         return NULL;
@@ -165,9 +182,27 @@ mft_contact *mft_contact_create(const mft_surface *surface, const mft_material *
                        curve_points);
         return NULL;
     }
+    if (split != NULL && !(split->parts >= 1 && split->part < split->parts &&
+                           split->sum_blocks != NULL)) {
+        mft__error_set(err, MFT_ERR_INVALID, "contact: part %zu of %zu (or no block sum)",
+                       split->part, split->parts);
+        return NULL;
+    }
     mft_contact *c = calloc(1, sizeof *c);
     gap_key *keys = malloc(n * sizeof *keys);
     if (c == NULL || keys == NULL) goto nomem;
+    c->block_size = split != NULL && split->block_asperities > 0 ? split->block_asperities
+                                                                  : MFT_CONTACT_BLOCK_ASPERITIES;
+    c->blocks = (n + c->block_size - 1) / c->block_size;
+    if (split != NULL) {
+        c->split = *split;
+        c->block_first = split->part * c->blocks / split->parts;
+        c->block_end = (split->part + 1) * c->blocks / split->parts;
+    } else {
+        c->split = (mft_contact_split){0, 1, 0, NULL, NULL};
+        c->block_first = 0;
+        c->block_end = c->blocks;
+    }
     c->material = *material;
     c->lens_radius_m = lens_radius_m;
     c->curve_points = curve_points;
@@ -195,16 +230,24 @@ mft_contact *mft_contact_create(const mft_surface *surface, const mft_material *
     int solvers_ok = c->solvers != NULL && c->stores != NULL;
     for (int t = 0; solvers_ok && t < c->threads; ++t)
         solvers_ok = (c->solvers[t] = mft_muller_path_create()) != NULL;
-    /* samples: the uniform grid plus one point per release event and the pull-off */
-    const size_t samples = curve_points + n + 2;
+    /* samples: the uniform grid, plus one per release while there are no more releases than
+     * grid points (mft_contact_unload), plus the pull-off */
+    const size_t releases = n < curve_points ? n : curve_points;
+    const size_t samples = curve_points + releases + 2;
+    c->sample_capacity = samples;
     c->sample_m = malloc(samples * sizeof(double));
     c->sample_totals = malloc(samples * sizeof(totals));
+    c->vector_width = 4 * samples > c->blocks ? 4 * samples : c->blocks;
+    const size_t mine = c->block_end - c->block_first;
+    c->partials = malloc((mine ? mine : 1) * c->vector_width * sizeof(double));
+    c->reduced = malloc(c->vector_width * sizeof(double));
+    c->block_values = malloc((mine + 1) * c->blocks * sizeof(double));
     if (!c->gap_m || !c->radius_m || !c->a0_m || !c->delta0_m || !c->F0_N || !c->a_max_bar ||
         !c->release_m || !c->path_store || !c->path_offset || !c->path_count ||
         !c->path_switch || !c->path_work_bar || !c->path_steps || !solvers_ok || !c->sample_m ||
-        !c->sample_totals ||
+        !c->sample_totals || !c->partials || !c->reduced || !c->block_values ||
         !curve_alloc(&c->load_curve, curve_points + 1) ||
-        !curve_alloc(&c->unload_curve, curve_points + 2 * n + 2))
+        !curve_alloc(&c->unload_curve, curve_points + 2 * releases + 2))
         goto nomem;
 
     /* gaps (MODEL.md section 5): g_i = (h_max − h_i) + r_i²/(2R_L), shifted to min 0 */
@@ -246,6 +289,59 @@ nomem:
     return NULL;
 }
 
+mft_contact *mft_contact_create(const mft_surface *surface, const mft_material *material,
+                                double lens_radius_m, size_t curve_points, mft_error *err) {
+    return contact_create(surface, material, lens_radius_m, curve_points, NULL, err);
+}
+
+mft_contact *mft_contact_create_split(const mft_surface *surface, const mft_material *material,
+                                      double lens_radius_m, size_t curve_points,
+                                      const mft_contact_split *split, mft_error *err) {
+    if (split == NULL) {
+        mft__error_set(err, MFT_ERR_INVALID, "contact: NULL split");
+        return NULL;
+    }
+    return contact_create(surface, material, lens_radius_m, curve_points, split, err);
+}
+
+/* ---- block sums ------------------------------------------------------------------------ */
+
+static size_t own_blocks(const mft_contact *c) { return c->block_end - c->block_first; }
+
+/* Asperities [*lo, *hi) of own block lb (0-based among this part's blocks), cut at limit. */
+static void block_range(const mft_contact *c, size_t lb, size_t limit, size_t *lo, size_t *hi) {
+    const size_t b = c->block_first + lb;
+    *lo = b * c->block_size;
+    *hi = *lo + c->block_size;
+    if (*hi > limit) *hi = limit;
+    if (*lo > *hi) *lo = *hi;
+}
+
+/* out[width] = Σ over all blocks of the surface, in block order, of the vectors of width
+ * doubles at vectors[lb·width] for this part's blocks. */
+static void sum_blocks(const mft_contact *c, const double *vectors, size_t width, double *out) {
+    if (c->split.sum_blocks != NULL) {
+        c->split.sum_blocks(vectors, own_blocks(c), width, out, c->split.user);
+        return;
+    }
+    for (size_t k = 0; k < width; ++k) out[k] = 0.0;
+    for (size_t lb = 0; lb < own_blocks(c); ++lb)
+        for (size_t k = 0; k < width; ++k) out[k] += vectors[lb * width + k];
+}
+
+/* One value per block of the surface, on every part: each own block puts values[lb] into its
+ * own slot of a vector that is zero elsewhere, and the block sum gathers them exactly. */
+static const double *gather_block_values(const mft_contact *c, const double *values) {
+    double *vectors = c->block_values + c->blocks; /* own blocks × blocks */
+    for (size_t lb = 0; lb < own_blocks(c); ++lb) {
+        double *v = vectors + lb * c->blocks;
+        for (size_t b = 0; b < c->blocks; ++b) v[b] = 0.0;
+        v[c->block_first + lb] = values[lb];
+    }
+    sum_blocks(c, vectors, c->blocks, c->block_values);
+    return c->block_values;
+}
+
 /* ---- per-asperity contributions -------------------------------------------------------- */
 
 static void add_contact(const mft_contact *c, size_t i, double a_bar, double d_bar, totals *t) {
@@ -263,19 +359,20 @@ static mft__path_view path_of(const mft_contact *c, size_t i) {
                             v[2] + o,          v[3] + o,          v[4] + o, v[5] + o};
 }
 
-/* Totals at approach Δ on a branch. Loading uses asperities 0 .. limit−1 (those with g_i <= Δ
- * when limit = count); the unloading branches use the contacts made at Δ_max. */
-static totals totals_at(const mft_contact *c, enum branch b, double delta_m, size_t limit) {
+/* Sum over asperities [lo, hi) of their contributions at approach Δ on a branch: loading uses
+ * those with g_i <= Δ, the unloading branches the contacts made at Δ_max (hi <= active). */
+static totals range_totals(const mft_contact *c, enum branch b, double delta_m, size_t lo,
+                           size_t hi) {
     totals t = {0.0, 0.0, 0.0, 0};
     switch (b) {
     case BRANCH_LOADING:
-        for (size_t i = 0; i < limit && c->gap_m[i] <= delta_m; ++i) {
+        for (size_t i = lo; i < hi && c->gap_m[i] <= delta_m; ++i) {
             const double d_bar = (delta_m - c->gap_m[i]) / c->delta0_m[i];
             add_contact(c, i, mft_jkr_a_bar_from_delta_bar(d_bar), d_bar, &t);
         }
         break;
     case BRANCH_ELASTIC:
-        for (size_t i = 0; i < c->active; ++i) {
+        for (size_t i = lo; i < hi; ++i) {
             if (delta_m < c->release_m[i]) continue;
             /* at the release point itself rounding may put δ̄ a hair below δ̄_c */
             const double d_bar =
@@ -284,7 +381,7 @@ static totals totals_at(const mft_contact *c, enum branch b, double delta_m, siz
         }
         break;
     case BRANCH_VISCOELASTIC:
-        for (size_t i = 0; i < c->active; ++i) {
+        for (size_t i = lo; i < hi; ++i) {
             if (!(delta_m > c->release_m[i])) continue;
             const double d_bar = (delta_m - c->gap_m[i]) / c->delta0_m[i];
             const mft__path_view v = path_of(c, i);
@@ -296,22 +393,56 @@ static totals totals_at(const mft_contact *c, enum branch b, double delta_m, siz
     return t;
 }
 
+static void totals_to_vector(totals t, double *v) {
+    v[0] = t.F;
+    v[1] = t.A;
+    v[2] = t.L;
+    v[3] = (double)t.N;
+}
+
+static totals totals_from_vector(const double *v) {
+    return (totals){v[0], v[1], v[2], (size_t)v[3]};
+}
+
+/* Totals at approach Δ on a branch over asperities 0 .. limit−1 (loading: those with g_i <= Δ;
+ * the unloading branches: pass the number of contacts made at Δ_max or more). */
+static totals totals_at(const mft_contact *c, enum branch b, double delta_m, size_t limit) {
+    if (b != BRANCH_LOADING && limit > c->active) limit = c->active;
+    const long blocks = (long)own_blocks(c);
+#pragma omp parallel for schedule(dynamic, 1) if (blocks > 1)
+    for (long lb = 0; lb < blocks; ++lb) {
+        size_t lo, hi;
+        block_range(c, (size_t)lb, limit, &lo, &hi);
+        totals_to_vector(range_totals(c, b, delta_m, lo, hi), c->partials + 4 * lb);
+    }
+    double sum[4];
+    sum_blocks(c, c->partials, 4, sum);
+    return totals_from_vector(sum);
+}
+
 /* Totals at monotone samples xs[0 .. m): the same sums as totals_at, organised for speed.
- * Samples are cut into blocks of fixed size (not depending on the thread count); within a
- * block every contact walks through the samples, starting each evaluation from the previous
- * one (warm Newton start, path node hint). Blocks run in parallel; each sample's sum runs over
- * the contacts in index order, so the result is the same for any number of threads. */
+ * Samples are cut into blocks of fixed size; for every pair (asperity block, sample block) the
+ * block's contacts walk through the samples in index order, starting each evaluation from the
+ * previous one (warm Newton start, path node hint). Pairs run in parallel, each into its own
+ * partials, so the result is the same for any number of threads. */
 #define SAMPLE_BLOCK 64
 static void totals_at_samples(const mft_contact *c, enum branch b, const double *xs, size_t m,
                               totals *out) {
-    const long blocks = (long)((m + SAMPLE_BLOCK - 1) / SAMPLE_BLOCK);
+    const size_t sblocks = (m + SAMPLE_BLOCK - 1) / SAMPLE_BLOCK;
     const size_t n = b == BRANCH_LOADING ? c->count : c->active;
+    const size_t width = 4 * m;
+    const long tasks = (long)(own_blocks(c) * sblocks);
 #pragma omp parallel for schedule(dynamic, 1)
-    for (long blk = 0; blk < blocks; ++blk) {
-        const size_t j0 = (size_t)blk * SAMPLE_BLOCK;
+    for (long task = 0; task < tasks; ++task) {
+        const size_t lb = (size_t)task / sblocks, blk = (size_t)task % sblocks;
+        const size_t j0 = blk * SAMPLE_BLOCK;
         const size_t j1 = j0 + SAMPLE_BLOCK < m ? j0 + SAMPLE_BLOCK : m;
-        for (size_t j = j0; j < j1; ++j) out[j] = (totals){0.0, 0.0, 0.0, 0};
-        for (size_t i = 0; i < n; ++i) {
+        double *part = c->partials + lb * width;
+        totals acc[SAMPLE_BLOCK];
+        for (size_t j = j0; j < j1; ++j) acc[j - j0] = (totals){0.0, 0.0, 0.0, 0};
+        size_t lo, hi;
+        block_range(c, lb, n, &lo, &hi);
+        for (size_t i = lo; i < hi; ++i) {
             double a_prev = 0.0;
             size_t hint = 0;
             mft__path_view v = {0};
@@ -336,10 +467,13 @@ static void totals_at_samples(const mft_contact *c, enum branch b, const double 
                                          : mft_jkr_a_bar_from_delta_bar(d_bar);
                 if (!(a_bar > 0.0)) continue;
                 a_prev = a_bar;
-                add_contact(c, i, a_bar, d_bar, &out[j]);
+                add_contact(c, i, a_bar, d_bar, &acc[j - j0]);
             }
         }
+        for (size_t j = j0; j < j1; ++j) totals_to_vector(acc[j - j0], part + 4 * j);
     }
+    sum_blocks(c, c->partials, width, c->reduced);
+    for (size_t j = 0; j < m; ++j) out[j] = totals_from_vector(c->reduced + 4 * j);
 }
 
 /* ---- loading --------------------------------------------------------------------------- */
@@ -387,13 +521,22 @@ static size_t last_touching(const mft_contact *c, double x) {
  * right): each contact's load grows with Δ, so the contacts touching at g_ja contribute at
  * most their load at right, and those jumping in later at most max(0, their load at right). */
 static double load_bound(const mft_contact *c, size_t ja, size_t jb, double right) {
-    double U = 0.0;
-    for (size_t i = 0; i <= jb; ++i) {
-        const double d_bar = (right - c->gap_m[i]) / c->delta0_m[i];
-        const double a_bar = mft_jkr_a_bar_from_delta_bar(d_bar);
-        const double F = c->F0_N[i] * mft_jkr_load_bar(a_bar, d_bar);
-        U += i <= ja ? F : fmax(F, 0.0);
+    const long blocks = (long)own_blocks(c);
+#pragma omp parallel for schedule(dynamic, 1) if (blocks > 1)
+    for (long lb = 0; lb < blocks; ++lb) {
+        size_t lo, hi;
+        block_range(c, (size_t)lb, jb + 1, &lo, &hi);
+        double U = 0.0;
+        for (size_t i = lo; i < hi; ++i) {
+            const double d_bar = (right - c->gap_m[i]) / c->delta0_m[i];
+            const double a_bar = mft_jkr_a_bar_from_delta_bar(d_bar);
+            const double F = c->F0_N[i] * mft_jkr_load_bar(a_bar, d_bar);
+            U += i <= ja ? F : fmax(F, 0.0);
+        }
+        c->partials[lb] = U;
     }
+    double U;
+    sum_blocks(c, c->partials, 1, &U);
     return U;
 }
 
@@ -497,12 +640,19 @@ mft_status mft_contact_load(mft_contact *c, double max_load_N, mft_loading_resul
     r.contact_line_at_max_m = t.L;
     c->active = t.N; /* sorted by gap: the first t.N asperities touch */
     const double P_in = mft_jkr_work_potential_bar(MFT_JKR_A_JUMP_IN);
-    for (size_t i = 0; i < c->active; ++i) {
-        const double d_bar = (delta_max - c->gap_m[i]) / c->delta0_m[i];
-        c->a_max_bar[i] = mft_jkr_a_bar_from_delta_bar(d_bar);
-        r.work_J += c->F0_N[i] * c->delta0_m[i] *
-                    (mft_jkr_work_potential_bar(c->a_max_bar[i]) - P_in);
+    for (size_t lb = 0; lb < own_blocks(c); ++lb) {
+        size_t lo, hi;
+        block_range(c, lb, c->active, &lo, &hi);
+        double W = 0.0;
+        for (size_t i = lo; i < hi; ++i) {
+            const double d_bar = (delta_max - c->gap_m[i]) / c->delta0_m[i];
+            c->a_max_bar[i] = mft_jkr_a_bar_from_delta_bar(d_bar);
+            W += c->F0_N[i] * c->delta0_m[i] *
+                 (mft_jkr_work_potential_bar(c->a_max_bar[i]) - P_in);
+        }
+        c->partials[lb] = W;
     }
+    sum_blocks(c, c->partials, 1, &r.work_J);
 
     curve_buffer *cb = &c->load_curve;
     cb->count = 0;
@@ -696,15 +846,22 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
     r.beta = visco ? beta : NAN;
     r.work_J = 0.0;
 
+    const size_t mine = own_blocks(c);
+    double delta_end = delta_max;
     if (visco) {
-        /* contacts are independent: solved in parallel, each into its own slot, and summed
-         * in index order afterwards so the result does not depend on the thread count */
+        /* contacts are independent: solved in parallel (this part's own), each into its own
+         * slot, and summed in index order afterwards so the result does not depend on the
+         * thread count */
         for (int t = 0; t < c->threads; ++t) c->stores[t].count = 0;
-        size_t failed_at = c->active;
+        size_t own_lo = 0, own_hi = 0, unused, failed_at = SIZE_MAX;
+        if (mine > 0) {
+            block_range(c, 0, c->active, &own_lo, &unused);
+            block_range(c, mine - 1, c->active, &unused, &own_hi);
+        }
         mft_status failed_status = MFT_OK;
-        const long active = (long)c->active;
+        const long lo = (long)own_lo, hi = (long)own_hi;
 #pragma omp parallel for schedule(dynamic, 4)
-        for (long li = 0; li < active; ++li) {
+        for (long li = lo; li < hi; ++li) {
             const size_t i = (size_t)li;
 #ifdef _OPENMP
             const int t = omp_get_thread_num();
@@ -732,21 +889,63 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
             c->path_work_bar[i] = s->work_bar;
             c->path_steps[i] = s->steps;
         }
-        if (failed_status != MFT_OK) return failed_status;
-        for (size_t i = 0; i < c->active; ++i) {
-            r.work_J += c->F0_N[i] * c->delta0_m[i] * c->path_work_bar[i];
-            r.integration_steps += c->path_steps[i];
+        /* every part learns of the first failure, by block: (index + 1)·16 − status */
+        for (size_t lb = 0; lb < mine; ++lb) {
+            size_t b_lo, b_hi;
+            block_range(c, lb, c->active, &b_lo, &b_hi);
+            c->partials[lb] = failed_at >= b_lo && failed_at < b_hi
+                                  ? (double)(failed_at + 1) * 16.0 - (double)failed_status
+                                  : 0.0;
         }
+        const double *failures = gather_block_values(c, c->partials);
+        for (size_t blk = 0; blk < c->blocks; ++blk) {
+            if (failures[blk] == 0.0) continue;
+            if (blk >= c->block_first && blk < c->block_end) return failed_status; /* in err */
+            const size_t code = (size_t)failures[blk];
+            const size_t i = code / 16 - 1;
+            const mft_status st = (mft_status)(-(int)(code % 16));
+            return mft__error_set(err, st, "contact: asperity at gap %g m failed in another "
+                                           "part of the split cycle (%s)",
+                                  c->gap_m[i], mft_strerror(st));
+        }
+        double *v = c->partials; /* per own block: work, steps, last release */
+        for (size_t lb = 0; lb < mine; ++lb) {
+            size_t b_lo, b_hi;
+            block_range(c, lb, c->active, &b_lo, &b_hi);
+            double W = 0.0, steps = 0.0, end = INFINITY;
+            for (size_t i = b_lo; i < b_hi; ++i) {
+                W += c->F0_N[i] * c->delta0_m[i] * c->path_work_bar[i];
+                steps += (double)c->path_steps[i];
+                end = fmin(end, c->release_m[i]);
+            }
+            v[2 * lb] = W;
+            v[2 * lb + 1] = steps;
+            c->reduced[lb] = end;
+        }
+        double sums[2];
+        sum_blocks(c, v, 2, sums);
+        r.work_J = sums[0];
+        r.integration_steps = (size_t)sums[1];
+        const double *ends = gather_block_values(c, c->reduced);
+        for (size_t blk = 0; blk < c->blocks; ++blk) delta_end = fmin(delta_end, ends[blk]);
     } else {
-        const double P_c = mft_jkr_work_potential_bar(MFT_JKR_A_FIXED_GRIP);
+        /* releases are closed form: every part knows all of them */
         for (size_t i = 0; i < c->active; ++i) {
             c->release_m[i] = c->gap_m[i] + MFT_JKR_D_FIXED_GRIP * c->delta0_m[i];
-            r.work_J += c->F0_N[i] * c->delta0_m[i] *
-                        (mft_jkr_work_potential_bar(c->a_max_bar[i]) - P_c);
+            delta_end = fmin(delta_end, c->release_m[i]);
         }
+        const double P_c = mft_jkr_work_potential_bar(MFT_JKR_A_FIXED_GRIP);
+        for (size_t lb = 0; lb < mine; ++lb) {
+            size_t b_lo, b_hi;
+            block_range(c, lb, c->active, &b_lo, &b_hi);
+            double W = 0.0;
+            for (size_t i = b_lo; i < b_hi; ++i)
+                W += c->F0_N[i] * c->delta0_m[i] *
+                     (mft_jkr_work_potential_bar(c->a_max_bar[i]) - P_c);
+            c->partials[lb] = W;
+        }
+        sum_blocks(c, c->partials, 1, &r.work_J);
     }
-    double delta_end = delta_max;
-    for (size_t i = 0; i < c->active; ++i) delta_end = fmin(delta_end, c->release_m[i]);
     r.delta_at_release_m = delta_end;
     r.hysteresis_J = c->loading.work_J - r.work_J;
     c->mode = mode;

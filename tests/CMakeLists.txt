@@ -24,10 +24,14 @@ function(mft_add_test name)
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
 endfunction()
 
+# test_contact runs the parts of a split cycle as threads (an in-process stand-in for MPI)
+find_package(Threads REQUIRED)
+
 foreach(name IN ITEMS test_jkr test_muller test_scenario test_surface test_contact test_cli
                      test_bad_input test_extremes test_fit test_fit_cli)
   mft_add_test(${name})
 endforeach()
+target_link_libraries(test_contact PRIVATE Threads::Threads)
 
 # The install tree and its pkg-config file, used the way a downstream project would.
 add_test(NAME install_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_check.sh

@@ -8,6 +8,9 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
+
+#include <pthread.h>
 
 #include <cmocka.h>
 
@@ -506,6 +509,162 @@ static void test_bad_calls(void **state) {
     mft_contact_free(NULL);
 }
 
+/* ---- a cycle split into parts ---- */
+
+/* In-process stand-in for MPI: the parts are threads that meet at a barrier in every block
+ * sum; each then adds all parts' vectors in part (= block) order. */
+enum { MAX_PARTS = 4 };
+typedef struct {
+    pthread_barrier_t barrier;
+    size_t parts;
+    const double *vectors[MAX_PARTS];
+    size_t counts[MAX_PARTS];
+} part_bus;
+
+typedef struct {
+    part_bus *bus;
+    size_t part, block;
+    const mft_surface *surface;
+    mft_status status;
+    mft_loading_result L;
+    mft_probe_result probe;
+    mft_unloading_result U[2];
+    double *curves[3]; /* loading, elastic and viscoelastic unloading: delta, F, A, L, N rows */
+    size_t rows[3];
+} part_run;
+
+static void bus_sum(const double *vectors, size_t count, size_t width, double *out, void *user) {
+    part_run *run = user;
+    part_bus *bus = run->bus;
+    bus->vectors[run->part] = vectors;
+    bus->counts[run->part] = count;
+    pthread_barrier_wait(&bus->barrier);
+    for (size_t k = 0; k < width; ++k) out[k] = 0.0;
+    for (size_t p = 0; p < bus->parts; ++p)
+        for (size_t v = 0; v < bus->counts[p]; ++v)
+            for (size_t k = 0; k < width; ++k) out[k] += bus->vectors[p][v * width + k];
+    pthread_barrier_wait(&bus->barrier); /* nobody reuses its vectors before all have read */
+}
+
+static void keep_curve(part_run *run, int which, mft_curve c) {
+    double *rows = malloc(5 * c.count * sizeof(double));
+    for (size_t k = 0; rows && k < c.count; ++k) {
+        rows[5 * k] = c.delta_m[k];
+        rows[5 * k + 1] = c.force_N[k];
+        rows[5 * k + 2] = c.area_m2[k];
+        rows[5 * k + 3] = c.contact_line_m[k];
+        rows[5 * k + 4] = (double)c.contacts[k];
+    }
+    run->curves[which] = rows;
+    run->rows[which] = rows ? c.count : 0;
+}
+
+static void *run_part(void *arg) {
+    part_run *run = arg;
+    mft_error err = {0};
+    const mft_contact_split split = {run->part, run->bus->parts, run->block, bus_sum, run};
+    mft_contact *c = mft_contact_create_split(run->surface, &PAPER, R_LENS, 300, &split, &err);
+    run->status = c ? MFT_OK : err.status;
+    if (c == NULL) return NULL;
+    const double beta = mft_beta_from_velocity(&PAPER, 2e-6, V_FACTOR);
+    if ((run->status = mft_contact_load(c, 4e-3, &run->L, &err)) == MFT_OK &&
+        (run->status = mft_contact_probe(c, 2e-3, &run->probe, &err)) == MFT_OK) {
+        keep_curve(run, 0, mft_contact_loading_curve(c));
+        run->status = mft_contact_unload(c, MFT_UNLOADING_ELASTIC, NAN, 0.0, &run->U[0], &err);
+        if (run->status == MFT_OK) keep_curve(run, 1, mft_contact_unloading_curve(c));
+        if (run->status == MFT_OK)
+            run->status =
+                mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &run->U[1], &err);
+        if (run->status == MFT_OK) keep_curve(run, 2, mft_contact_unloading_curve(c));
+    }
+    mft_contact_free(c);
+    return NULL;
+}
+
+/* Runs the cycle in `parts` lockstep parts with blocks of `block` asperities. */
+static void run_split(const mft_surface *s, size_t parts, size_t block, part_run *runs) {
+    part_bus bus = {.parts = parts};
+    assert_int_equal(pthread_barrier_init(&bus.barrier, NULL, (unsigned)parts), 0);
+    pthread_t threads[MAX_PARTS];
+    for (size_t p = 0; p < parts; ++p) {
+        runs[p] = (part_run){.bus = &bus, .part = p, .block = block, .surface = s};
+        assert_int_equal(pthread_create(&threads[p], NULL, run_part, &runs[p]), 0);
+    }
+    for (size_t p = 0; p < parts; ++p) pthread_join(threads[p], NULL);
+    pthread_barrier_destroy(&bus.barrier);
+    for (size_t p = 0; p < parts; ++p) assert_int_equal(runs[p].status, MFT_OK);
+}
+
+static void free_runs(part_run *runs, size_t parts) {
+    for (size_t p = 0; p < parts; ++p)
+        for (int k = 0; k < 3; ++k) free(runs[p].curves[k]);
+}
+
+static void assert_same_run(const part_run *a, const part_run *b) {
+    assert_memory_equal(&a->L, &b->L, sizeof a->L);
+    assert_memory_equal(&a->probe, &b->probe, sizeof a->probe);
+    for (int u = 0; u < 2; ++u) {
+        assert_true(a->U[u].pull_off_N == b->U[u].pull_off_N);
+        assert_true(a->U[u].delta_at_pull_off_m == b->U[u].delta_at_pull_off_m);
+        assert_true(a->U[u].delta_at_release_m == b->U[u].delta_at_release_m);
+        assert_true(a->U[u].work_J == b->U[u].work_J);
+        assert_true(a->U[u].hysteresis_J == b->U[u].hysteresis_J);
+        assert_int_equal(a->U[u].integration_steps, b->U[u].integration_steps);
+    }
+    for (int k = 0; k < 3; ++k) {
+        assert_int_equal(a->rows[k], b->rows[k]);
+        assert_memory_equal(a->curves[k], b->curves[k], 5 * a->rows[k] * sizeof(double));
+    }
+}
+
+/* Split into 2 and 3 parts (blocks of 64 asperities, so that ~500 caps make 8 blocks and a part
+ * owns several), every part gets the unsplit result with the same blocks to the last bit; and
+ * that result agrees with the default one-block sums to rounding. */
+static void test_split_cycle_equals_unsplit(void **state) {
+    (void)state;
+    mft_surface *s = paper_random(5e-3, 11);
+    assert_true(mft_surface_count(s) > 6 * 64);
+    part_run whole[1], two[2], three[3], single[1];
+    run_split(s, 1, 64, whole);
+    run_split(s, 2, 64, two);
+    run_split(s, 3, 64, three);
+    for (size_t p = 0; p < 2; ++p) assert_same_run(&two[p], &whole[0]);
+    for (size_t p = 0; p < 3; ++p) assert_same_run(&three[p], &whole[0]);
+    /* more parts than blocks: some parts own nothing and still follow along */
+    mft_surface *small = paper_random(1.5e-3, 3);
+    assert_true(mft_surface_count(small) < 64);
+    part_run tiny_whole[1], tiny[3];
+    run_split(small, 1, 64, tiny_whole);
+    run_split(small, 3, 64, tiny);
+    for (size_t p = 0; p < 3; ++p) assert_same_run(&tiny[p], &tiny_whole[0]);
+    /* against the default blocks (the whole surface is one block) */
+    run_split(s, 1, 0, single);
+    support_assert_rel(single[0].U[1].pull_off_N, whole[0].U[1].pull_off_N, 1e-12, "pull-off");
+    support_assert_rel(single[0].U[1].hysteresis_J, whole[0].U[1].hysteresis_J, 1e-12, "H");
+    support_assert_rel(single[0].L.delta_max_m, whole[0].L.delta_max_m, 1e-12, "delta_max");
+    free_runs(whole, 1);
+    free_runs(two, 2);
+    free_runs(three, 3);
+    free_runs(single, 1);
+    free_runs(tiny_whole, 1);
+    free_runs(tiny, 3);
+    mft_surface_free(small);
+    mft_surface_free(s);
+}
+
+static void test_split_bad_arguments(void **state) {
+    (void)state;
+    mft_surface *s = paper_random(1.5e-3, 3);
+    mft_error err = {0};
+    const mft_contact_split bad_part = {2, 2, 0, bus_sum, NULL};
+    assert_null(mft_contact_create_split(s, &PAPER, R_LENS, 100, &bad_part, &err));
+    assert_int_equal(err.status, MFT_ERR_INVALID);
+    const mft_contact_split no_sum = {0, 2, 0, NULL, NULL};
+    assert_null(mft_contact_create_split(s, &PAPER, R_LENS, 100, &no_sum, &err));
+    assert_null(mft_contact_create_split(s, &PAPER, R_LENS, 100, NULL, &err));
+    mft_surface_free(s);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_smooth_loading_closed_form),
@@ -521,6 +680,8 @@ int main(void) {
         cmocka_unit_test(test_elastic_pull_off_without_release_samples),
         cmocka_unit_test(test_first_crossing_of_max_load),
         cmocka_unit_test(test_bad_calls),
+        cmocka_unit_test(test_split_cycle_equals_unsplit),
+        cmocka_unit_test(test_split_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -15,7 +15,15 @@
  * integrated work), so it does not depend on the sampling.
  *
  * A contact object holds the surface's asperities sorted by gap (structure of arrays), the
- * loading state and the last unloading, plus their curves. Not thread-safe per object. */
+ * loading state and the last unloading, plus their curves. Not thread-safe per object.
+ *
+ * Every total over asperities is summed in fixed blocks of MFT_CONTACT_BLOCK_ASPERITIES
+ * consecutive asperities (in gap order): each block's partial sum runs in index order, then the
+ * blocks are added in block order. The result therefore does not depend on the number of
+ * threads, and a cycle can be split into parts (e.g. MPI ranks) that each own a range of whole
+ * blocks (mft_contact_create_split): the parts run the same calls in lockstep, each computes
+ * only its blocks (its Muller paths among them), and a caller-supplied block sum combines them
+ * in block order, so every part gets the serial result to the last bit. */
 #ifndef MFT_CONTACT_H
 #define MFT_CONTACT_H
 
@@ -34,6 +42,26 @@ extern "C" {
 #define MFT_UNLOADING_VISCOELASTIC 2u
 
 typedef struct mft_contact mft_contact;
+
+/* Asperities per summation block (see above). A surface of up to this many asperities is one
+ * block: its totals are plain sums in index order. */
+#define MFT_CONTACT_BLOCK_ASPERITIES 65536
+
+/* How a cycle is split into parts. Part `part` of `parts` owns the blocks
+ * [part·B/parts, (part+1)·B/parts) of the B = ⌈N / block_asperities⌉ blocks of an N-asperity
+ * surface (a part may own none). sum_blocks is called by every part at the same
+ * points of the computation with `count` vectors of `width` doubles, one per block it owns (in
+ * block order, contiguous); it must write into out[width], on every part, the sum of the vectors
+ * of all blocks of all parts, added in increasing block order starting from 0.0 (that is what
+ * makes the result equal to the unsplit one). It must not fail (an MPI implementation aborts). */
+typedef struct {
+    size_t part, parts;
+    size_t block_asperities; /* 0: MFT_CONTACT_BLOCK_ASPERITIES; the same on every part (the
+                                unsplit result it equals is the one with this block size) */
+    void (*sum_blocks)(const double *vectors, size_t count, size_t width, double *out,
+                       void *user);
+    void *user;
+} mft_contact_split;
 
 /* A sampled curve, ordered along the phase (Δ increasing on loading, decreasing on unloading).
  * At a release on elastic unloading two rows share the same Δ: before and after it. */
@@ -76,6 +104,13 @@ typedef struct {
  * be freed afterwards) with curve_points >= 10 samples per branch. NULL with err on failure. */
 mft_contact *mft_contact_create(const mft_surface *surface, const mft_material *material,
                                 double lens_radius_m, size_t curve_points, mft_error *err);
+/* The same for one part of a split cycle (split->parts >= 1, split->part < split->parts,
+ * sum_blocks non-NULL). Every part passes the same surface and arguments and makes the same
+ * sequence of calls; results, curves and errors are the same on every part (a failing Muller
+ * path is reported in full by the part that owns it, by position on the others). */
+mft_contact *mft_contact_create_split(const mft_surface *surface, const mft_material *material,
+                                      double lens_radius_m, size_t curve_points,
+                                      const mft_contact_split *split, mft_error *err);
 /* Frees a contact; accepts NULL. */
 void mft_contact_free(mft_contact *contact);
 
