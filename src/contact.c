@@ -31,6 +31,10 @@
 #include "mft/muller.h"
 
 #define ROOT_MAX_ITER 200
+/* The pull-off's location is refined to this fraction of its bracket (two sample spacings),
+ * or to this fraction of |Δ| (GSL's Brent resolves no less than √ε·|Δ|). */
+#define PULL_OFF_X_TOLERANCE 1e-6
+#define PULL_OFF_X_RELATIVE 1e-7
 
 enum branch { BRANCH_LOADING, BRANCH_ELASTIC, BRANCH_VISCOELASTIC };
 
@@ -814,10 +818,16 @@ static void locate_pull_off(const mft_contact *c, enum branch b, const double *x
     gsl_function fn = {unload_force, &up};
     if (gsl_min_fminimizer_set_with_values(fm, &fn, xs[j], best, lo, F_lo, hi, F_hi) ==
         GSL_SUCCESS) {
+        /* to 1e-6 of the bracket (two sample spacings) or 1e-7 of Δ: GSL's Brent cannot
+         * resolve steps below √ε·|Δ| (the old test, 1e-10 of Δ, was never met and ran 200
+         * iterations); near the minimum the load is flat, so the pull-off's error is of order
+         * F''·tol², below the integration tolerance */
+        const double x_tol = PULL_OFF_X_TOLERANCE * (hi - lo);
         for (int it = 0; it < ROOT_MAX_ITER; ++it) {
             if (gsl_min_fminimizer_iterate(fm) != GSL_SUCCESS) break;
             if (gsl_min_test_interval(gsl_min_fminimizer_x_lower(fm),
-                                      gsl_min_fminimizer_x_upper(fm), 0.0, 1e-10) == GSL_SUCCESS)
+                                      gsl_min_fminimizer_x_upper(fm), x_tol,
+                                      PULL_OFF_X_RELATIVE) == GSL_SUCCESS)
                 break;
         }
         const double x = gsl_min_fminimizer_x_minimum(fm), F = unload_force(x, &up);
