@@ -1,6 +1,7 @@
 /* app/cmd_plot.c: `mft plot DIR...` — the figures of run folders (gnuplot). */
 #include <stdio.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "cli.h"
 #include "gnuplot.h"
@@ -26,17 +27,23 @@ static void usage(FILE *out) {
 }
 
 int cli_render(const mft_plot_scripts *scripts, int quiet) {
-    for (size_t k = 0; k < scripts->count; ++k) {
-        char why[2048];
-        const int rc = cli_gnuplot_run(scripts->path[k], why, sizeof why);
-        if (rc != 0) {
-            cli_error("plot: %s: %s", scripts->path[k], why);
-            return EXIT_FAILURE_RUN;
-        }
-        if (!quiet) {
-            const size_t len = strlen(scripts->path[k]);
-            fprintf(stderr, "mft: %.*s.png and .pdf\n", (int)(len - 3), scripts->path[k]);
-        }
+    const char *paths[MFT_PLOT_MAX_SCRIPTS];
+    for (size_t k = 0; k < scripts->count; ++k) paths[k] = scripts->path[k];
+    const long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    char why[2048];
+    size_t failed = 0;
+    const int rc = cli_gnuplot_run_all(paths, scripts->count, cores > 0 ? (size_t)cores : 1,
+                                       &failed, why, sizeof why);
+    if (rc != 0) {
+        if (rc < 0)
+            cli_error("plot: %s", why);
+        else
+            cli_error("plot: %s: %s", failed < scripts->count ? paths[failed] : "gnuplot", why);
+        return EXIT_FAILURE_RUN;
+    }
+    for (size_t k = 0; !quiet && k < scripts->count; ++k) {
+        const size_t len = strlen(paths[k]);
+        fprintf(stderr, "mft: %.*s.png and .pdf\n", (int)(len - 3), paths[k]);
     }
     return EXIT_OK;
 }

@@ -290,6 +290,22 @@ static void test_plot(void **state) {
     snprintf(args, sizeof args, "plot '%s/missing'", support_tmp);
     assert_int_equal(run_mft(args, out, sizeof out), 1);
     assert_non_null(strstr(out, "missing/summary.json"));
+    /* figures render in parallel: a gnuplot that fails on one script is reported by name,
+     * with its message, and the command fails */
+    char fake[512], env[1200];
+    snprintf(fake, sizeof fake, "%s/fakebin", support_tmp);
+    mkdir(fake, 0755);
+    snprintf(path, sizeof path, "%s/gnuplot", fake);
+    FILE *f = fopen(path, "w");
+    assert_non_null(f);
+    fprintf(f, "#!/bin/sh\ncase \"$1\" in *f_delta.gp) echo \"fake failure\" >&2; exit 1;; "
+               "esac\nexec /usr/bin/gnuplot \"$@\"\n");
+    fclose(f);
+    chmod(path, 0755);
+    snprintf(env, sizeof env, "PATH=%s:/usr/bin:/bin", fake);
+    snprintf(args, sizeof args, "plot '%s/pl'", support_tmp);
+    assert_int_equal(run_env(env, args, out, sizeof out), 1);
+    assert_non_null(strstr(out, "f_delta.gp: fake failure"));
 }
 
 /* mft paper end to end: every run, the cross-run figures and the report. */
