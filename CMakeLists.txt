@@ -85,6 +85,11 @@ file(RELATIVE_PATH MFT_PC_TO_PREFIX "${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig"
 configure_file(mft.pc.in ${PROJECT_BINARY_DIR}/mft.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/mft.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
+# bench/: measurements, not built by default (docs/performance.md)
+add_executable(bench_path_merge EXCLUDE_FROM_ALL bench/path_merge.c)
+target_compile_options(bench_path_merge PRIVATE ${MFT_WARNINGS})
+target_link_libraries(bench_path_merge PRIVATE mft_static)
+
 if(MFT_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
