@@ -3,6 +3,7 @@
  * MODEL.md section 2 (paper eqs. (1), (2), (5)-(7)). Scales: k = πΔγ0/(6E*R), a0 = 3Rk^(1/3),
  * δ0 = a0²/(3R), F0 = 1.5πRΔγ0. The stable-branch inversion δ̄ -> ā solves 3s⁴ − 2s − δ̄ = 0 for
  * s = ā^(1/2) >= s_c = 6^(-1/3); start_above gives the first iterate. */
+#include <float.h>
 #include <math.h>
 
 #include "internal.h"
@@ -54,7 +55,10 @@ static double newton_from_above(double s, double delta_bar, double s_c) {
             break;
         }
         s = next;
-        if (step <= 4.0 * 2.220446049250313e-16 * s) break;
+        /* Newton's next error is at most (f''/2f')·step² = (18s²/f')·step² (f'' grows with s
+         * and the iterates decrease): once that is below rounding, stop without the extra
+         * iteration that would only confirm it */
+        if (18.0 * s2 * step * step <= 0.25 * DBL_EPSILON * s * df) break;
     }
     return s * s;
 }
