@@ -34,6 +34,9 @@
 /* The pull-off's location is refined to this fraction of its bracket (two sample spacings),
  * or to this fraction of |Δ| (GSL's Brent resolves no less than √ε·|Δ|). */
 #define PULL_OFF_X_TOLERANCE 1e-6
+/* Elastic pull-off without release samples: points per zoom level, and the most releases a
+ * bracket may hold before each of them is evaluated. */
+#define PULL_OFF_ZOOM 32
 #define PULL_OFF_X_RELATIVE 1e-7
 
 enum branch { BRANCH_LOADING, BRANCH_ELASTIC, BRANCH_VISCOELASTIC };
@@ -241,7 +244,9 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     c->sample_capacity = samples;
     c->sample_m = malloc(samples * sizeof(double));
     c->sample_totals = malloc(samples * sizeof(totals));
-    c->vector_width = 4 * samples > c->blocks ? 4 * samples : c->blocks;
+    /* the widest block vector: 4 totals per sample (or zoom point), or one value per block */
+    const size_t points = samples > PULL_OFF_ZOOM + 1 ? samples : PULL_OFF_ZOOM + 1;
+    c->vector_width = 4 * points > c->blocks ? 4 * points : c->blocks;
     const size_t mine = c->block_end - c->block_first;
     c->partials = malloc((mine ? mine : 1) * c->vector_width * sizeof(double));
     c->reduced = malloc(c->vector_width * sizeof(double));
@@ -756,7 +761,9 @@ static void locate_pull_off(const mft_contact *c, enum branch b, const double *x
         /* releases are not samples, and the most tensile points are just before a release:
          * around each of the lowest local minima of the samples, zoom in (32 sub-samples a
          * level) until the bracket holds few releases, then evaluate every one of them */
-        enum { ZOOM = 32, STARTS = 4 };
+        enum { ZOOM = PULL_OFF_ZOOM, STARTS = 4 };
+        double zx[ZOOM + 1];
+        totals zt[ZOOM + 1];
         size_t starts[STARTS], n_starts = 0;
         for (size_t pass = 0; pass < STARTS; ++pass) {
             size_t best_k = m;
@@ -777,26 +784,28 @@ static void locate_pull_off(const mft_contact *c, enum branch b, const double *x
                 for (size_t i = 0; i < c->active; ++i)
                     inside += c->release_m[i] >= lo && c->release_m[i] <= hi;
                 if (inside <= ZOOM) {
-                    for (size_t i = 0; i < c->active; ++i) {
-                        const double x = c->release_m[i];
-                        if (x < lo || x > hi) continue;
-                        const double F = unload_force(x, &up);
-                        if (F < *F_min) {
-                            *F_min = F;
-                            *x_min = x;
+                    /* the load at every release in the bracket, in one sweep (sorted) */
+                    size_t nz = 0;
+                    for (size_t i = 0; i < c->active; ++i)
+                        if (c->release_m[i] >= lo && c->release_m[i] <= hi)
+                            zx[nz++] = c->release_m[i];
+                    qsort(zx, nz, sizeof(double), compare_desc);
+                    totals_at_samples(c, b, zx, nz, zt);
+                    for (size_t z = 0; z < nz; ++z)
+                        if (zt[z].F < *F_min) {
+                            *F_min = zt[z].F;
+                            *x_min = zx[z];
                         }
-                    }
                     break;
                 }
                 double F_best = INFINITY, x_best = lo;
-                for (int z = 0; z <= ZOOM; ++z) {
-                    const double x = lo + (hi - lo) * z / ZOOM;
-                    const double F = unload_force(x, &up);
-                    if (F < F_best) {
-                        F_best = F;
-                        x_best = x;
+                for (int z = 0; z <= ZOOM; ++z) zx[z] = lo + (hi - lo) * z / ZOOM;
+                totals_at_samples(c, b, zx, ZOOM + 1, zt);
+                for (int z = 0; z <= ZOOM; ++z)
+                    if (zt[z].F < F_best) {
+                        F_best = zt[z].F;
+                        x_best = zx[z];
                     }
-                }
                 const double w = (hi - lo) / ZOOM;
                 lo = fmax(lo, x_best - w);
                 hi = fmin(hi, x_best + w);
