@@ -7,9 +7,11 @@
  * detachment (ā = 0) is reached exactly as the end point of the integration. q > 0 only while
  * the crack tip is tensile (3ā² > δ̄) and G > Δγ0 (D > 0); otherwise the contact line sticks.
  *
- * Both phases integrate t = −δ̄ or t = −ā forwards with GSL's implicit Bulirsch–Stoer stepper
- * (bsimp) and the analytic Jacobian: for K -> ∞ (β -> 0, the elastic limit) the ODE is stiff
- * (ā relaxes onto the JKR branch at a rate ∝ K^n), and an explicit method would stall there.
+ * Both phases integrate t = −δ̄ or t = −ā forwards. Where the ODE is not stiff (K^n/n <=
+ * STIFF_RATE, which covers the paper's rates) the stepper is GSL's explicit rk8pd; for K -> ∞
+ * (β -> 0, the elastic limit) the ODE is stiff (ā relaxes onto the JKR branch at a rate ∝ K^n)
+ * and an explicit method would stall, so there it is the implicit Bulirsch–Stoer stepper
+ * (bsimp) with the analytic Jacobian.
  * The second component W carries ∫F̄ dδ̄ so the energy of the path is exact, not a quadrature of
  * samples. Nodes store value, first and second derivatives, so the dense output is a quintic
  * Hermite interpolant. The pull-off is where dF̄/dt changes sign from − to +, refined by Brent's

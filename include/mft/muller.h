@@ -7,10 +7,10 @@
  * runs with δ̄ decreasing until ā = 0 (detachment, at zero force and a finite δ̄). A start with
  * G < Δγ0 first sticks (ā constant) until G = Δγ0.
  *
- * The integrator is GSL's implicit Bulirsch–Stoer (bsimp) with the analytic Jacobian, so the
- * stiff quasi-elastic limit (K → ∞) costs no more than the fast one; the independent variable
- * is δ̄ while dā/dδ̄ <= 1 and ā afterwards, so the divergent slope near ā = 0 is never
- * integrated. The pull-off (the most tensile load on the path) is located by a root search on
+ * The integrator is GSL's explicit rk8pd, or, in the stiff quasi-elastic limit (K^n/n > 200,
+ * K → ∞), its implicit Bulirsch–Stoer (bsimp) with the analytic Jacobian, so that limit costs
+ * no more than the fast one; the independent variable is δ̄ while dā/dδ̄ <= 1 and ā
+ * afterwards, so the divergent slope near ā = 0 is never integrated. The pull-off (the most tensile load on the path) is located by a root search on
  * dF̄ = 0 with re-integration inside the step that brackets it, not read off the nodes; the
  * work ∫F̄ dδ̄ along the path is integrated as a second ODE component.
  *
@@ -59,8 +59,8 @@ mft_status mft_muller_path_solve(mft_muller_path *path, double n, double K, doub
 /* Results of the last successful solve (zeros when none). */
 const mft_muller_summary *mft_muller_path_summary(const mft_muller_path *path);
 
-/* Contact radius ā on the path at approach δ̄ (dense output: cubic Hermite between the
- * integration nodes, using the ODE's own slopes). δ̄ >= δ̄_start gives ā_start; δ̄ <= δ̄_detach
+/* Contact radius ā on the path at approach δ̄ (dense output: quintic Hermite between the
+ * integration nodes, using the ODE's own first and second derivatives). δ̄ >= δ̄_start gives ā_start; δ̄ <= δ̄_detach
  * gives 0. Thread-safe for concurrent reads. */
 double mft_muller_path_a_bar(const mft_muller_path *path, double delta_bar);
 
