@@ -67,12 +67,16 @@ typedef struct {
     int failed; /* out of memory at some append: the content is incomplete */
 } mft__text;
 void mft__text_appendf(mft__text *t, const char *fmt, ...) MFT__PRINTF(2, 3);
+/* Appends len raw bytes (any of them may be NUL). */
+void mft__text_append(mft__text *t, const void *data, size_t len);
 void mft__text_free(mft__text *t);
 
 /* Writes len bytes to path atomically: a temporary file in the same folder, flushed and
  * fsync'ed, then renamed over path. On failure nothing is left at path that was not there. */
 mft_status mft__write_file_atomic(const char *path, const char *data, size_t len,
                                   mft_error *err);
+/* The whole of a file, binary-safe, *size bytes (free it); NULL with err on failure. */
+void *mft__read_file(const char *path, size_t *size, mft_error *err);
 /* The whole of a text file, NUL-terminated (free it); NULL with err on failure. */
 char *mft__read_text_file(const char *path, mft_error *err);
 /* An output folder is written as a whole: mft__output_begin checks out_dir (absent, empty, or
@@ -82,8 +86,17 @@ char *mft__read_text_file(const char *path, mft_error *err);
  * mft__remove_tree and out_dir is unchanged. */
 mft_status mft__output_begin(const char *out_dir, int force, char *staging, size_t size,
                              mft_error *err);
+/* The check of mft__output_begin alone (nothing is created): MFT_OK when out_dir may be
+ * written as a whole now. */
+mft_status mft__output_check(const char *out_dir, int force, mft_error *err);
 mft_status mft__output_commit(const char *staging, const char *out_dir, mft_error *err);
 void mft__remove_tree(const char *path);
+
+/* The text of an asperity CSV (src/surface.c): header and one row per cap, %.17g in the "C"
+ * locale, appended to t; what names the file in messages. */
+struct mft_surface;
+mft_status mft__surface_csv_text(const struct mft_surface *s, mft__text *t, const char *what,
+                                 mft_error *err);
 
 /* Creates a folder (and its parents) if missing. */
 mft_status mft__make_dirs(const char *path, mft_error *err);

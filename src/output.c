@@ -8,6 +8,7 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <ftw.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -43,6 +44,29 @@ void mft__text_appendf(mft__text *t, const char *fmt, ...) {
         t->data = grown;
         t->capacity = cap;
     }
+}
+
+void mft__text_append(mft__text *t, const void *data, size_t len) {
+    if (t->failed || len == 0) return;
+    if (t->capacity - t->length < len) {
+        size_t cap = t->capacity ? t->capacity : 4096;
+        while (cap - t->length < len) {
+            if (cap > SIZE_MAX / 2) {
+                t->failed = 1;
+                return;
+            }
+            cap *= 2;
+        }
+        char *grown = realloc(t->data, cap);
+        if (grown == NULL) {
+            t->failed = 1;
+            return;
+        }
+        t->data = grown;
+        t->capacity = cap;
+    }
+    memcpy(t->data + t->length, data, len);
+    t->length += len;
 }
 
 void mft__text_free(mft__text *t) {
@@ -116,6 +140,27 @@ mft_status mft__write_file_atomic(const char *path, const char *data, size_t len
     return MFT_OK;
 }
 
+void *mft__read_file(const char *path, size_t *size, mft_error *err) {
+    FILE *f = fopen(path, "rb");
+    if (f == NULL) {
+        mft__error_set(err, MFT_ERR_IO, "cannot open %s: %s", path, strerror(errno));
+        return NULL;
+    }
+    mft__text t = {0};
+    char buf[65536];
+    size_t n;
+    while ((n = fread(buf, 1, sizeof buf, f)) > 0) mft__text_append(&t, buf, n);
+    const int bad = ferror(f) || t.failed;
+    fclose(f);
+    if (bad) {
+        mft__text_free(&t);
+        mft__error_set(err, MFT_ERR_IO, "cannot read %s", path);
+        return NULL;
+    }
+    *size = t.length;
+    return t.data != NULL ? t.data : calloc(1, 1); /* an empty file: a valid empty buffer */
+}
+
 char *mft__read_text_file(const char *path, mft_error *err) {
     FILE *f = fopen(path, "rb");
     if (f == NULL) {
@@ -163,11 +208,7 @@ static int folder_state(const char *path) {
     return entries ? 3 : 1;
 }
 
-mft_status mft__output_begin(const char *out_dir, int force, char *staging, size_t size,
-                             mft_error *err) {
-    const size_t len = strlen(out_dir);
-    MFT__RETURN_IF(len == 0 || len + 32 > size, err, MFT_ERR_INVALID,
-                   "output: bad folder name '%s'", out_dir);
+mft_status mft__output_check(const char *out_dir, int force, mft_error *err) {
     const int state = folder_state(out_dir);
     MFT__RETURN_IF(state == 2 && !force, err, MFT_ERR_IO,
                    "output: %s already holds results (summary.json); use --force to replace "
@@ -177,6 +218,15 @@ mft_status mft__output_begin(const char *out_dir, int force, char *staging, size
                    "output: %s exists and is not an mft output folder (not empty, no "
                    "summary.json); choose another folder",
                    out_dir);
+    return MFT_OK;
+}
+
+mft_status mft__output_begin(const char *out_dir, int force, char *staging, size_t size,
+                             mft_error *err) {
+    const size_t len = strlen(out_dir);
+    MFT__RETURN_IF(len == 0 || len + 32 > size, err, MFT_ERR_INVALID,
+                   "output: bad folder name '%s'", out_dir);
+    MFT__TRY(mft__output_check(out_dir, force, err));
     /* the staging folder is a sibling, on the same file system, so the final move is a rename */
     char base[4096];
     memcpy(base, out_dir, len + 1);

@@ -756,27 +756,30 @@ mft_surface *mft_surface_read_csv(const char *path, mft_error *err) {
     return s;
 }
 
+mft_status mft__surface_csv_text(const mft_surface *s, mft__text *t, const char *what,
+                                 mft_error *err) {
+    locale_t c_locale = newlocale(LC_ALL_MASK, "C", (locale_t)0);
+    MFT__RETURN_IF(c_locale == (locale_t)0, err, MFT_ERR_NOMEM,
+                   "%s: cannot create the C locale", what);
+    const locale_t previous = uselocale(c_locale);
+    mft__text_appendf(t, "%s\n", CSV_HEADER);
+    for (size_t k = 0; k < s->count && !t->failed; ++k)
+        mft__text_appendf(t, "%.17g,%.17g,%.17g,%.17g\n", s->x_m[k], s->y_m[k],
+                          s->height_m[k], s->radius_m[k]);
+    uselocale(previous);
+    freelocale(c_locale);
+    MFT__RETURN_IF(t->failed, err, MFT_ERR_NOMEM, "%s: out of memory formatting %zu asperities",
+                   what, s->count);
+    return MFT_OK;
+}
+
 mft_status mft_surface_write_csv(const mft_surface *s, const char *path, mft_error *err) {
     MFT__RETURN_IF(s == NULL, err, MFT_ERR_INVALID, "surface: NULL surface to write");
     MFT__RETURN_IF(path == NULL || path[0] == '\0', err, MFT_ERR_INVALID,
                    "surface: no CSV file name given");
-    locale_t c_locale = newlocale(LC_ALL_MASK, "C", (locale_t)0);
-    MFT__RETURN_IF(c_locale == (locale_t)0, err, MFT_ERR_NOMEM,
-                   "%s: cannot create the C locale", path);
-    const locale_t previous = uselocale(c_locale);
     mft__text t = {0};
-    mft__text_appendf(&t, "%s\n", CSV_HEADER);
-    for (size_t k = 0; k < s->count && !t.failed; ++k)
-        mft__text_appendf(&t, "%.17g,%.17g,%.17g,%.17g\n", s->x_m[k], s->y_m[k],
-                          s->height_m[k], s->radius_m[k]);
-    uselocale(previous);
-    freelocale(c_locale);
-    mft_status status;
-    if (t.failed)
-        status = mft__error_set(err, MFT_ERR_NOMEM, "%s: out of memory formatting %zu "
-                                "asperities", path, s->count);
-    else
-        status = mft__write_file_atomic(path, t.data, t.length, err);
+    mft_status status = mft__surface_csv_text(s, &t, path, err);
+    if (status == MFT_OK) status = mft__write_file_atomic(path, t.data, t.length, err);
     mft__text_free(&t);
     if (status == MFT_OK) mft__error_clear(err);
     return status;
