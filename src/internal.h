@@ -67,6 +67,8 @@ typedef struct {
     int failed; /* out of memory at some append: the content is incomplete */
 } mft__text;
 void mft__text_appendf(mft__text *t, const char *fmt, ...) MFT__PRINTF(2, 3);
+/* Makes room for at least `room` more bytes (one allocation for what is known to come). */
+void mft__text_reserve(mft__text *t, size_t room);
 /* Appends len raw bytes (any of them may be NUL). */
 void mft__text_append(mft__text *t, const void *data, size_t len);
 void mft__text_free(mft__text *t);

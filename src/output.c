@@ -46,6 +46,21 @@ void mft__text_appendf(mft__text *t, const char *fmt, ...) {
     }
 }
 
+void mft__text_reserve(mft__text *t, size_t room) {
+    if (t->failed || t->capacity - t->length >= room) return;
+    if (room > SIZE_MAX - t->length) {
+        t->failed = 1;
+        return;
+    }
+    char *grown = realloc(t->data, t->length + room);
+    if (grown == NULL) {
+        t->failed = 1;
+        return;
+    }
+    t->data = grown;
+    t->capacity = t->length + room;
+}
+
 void mft__text_append(mft__text *t, const void *data, size_t len) {
     if (t->failed || len == 0) return;
     if (t->capacity - t->length < len) {
@@ -57,13 +72,8 @@ void mft__text_append(mft__text *t, const void *data, size_t len) {
             }
             cap *= 2;
         }
-        char *grown = realloc(t->data, cap);
-        if (grown == NULL) {
-            t->failed = 1;
-            return;
-        }
-        t->data = grown;
-        t->capacity = cap;
+        mft__text_reserve(t, cap - t->length);
+        if (t->failed) return;
     }
     memcpy(t->data + t->length, data, len);
     t->length += len;
@@ -147,9 +157,16 @@ void *mft__read_file(const char *path, size_t *size, mft_error *err) {
         return NULL;
     }
     mft__text t = {0};
-    char buf[65536];
-    size_t n;
-    while ((n = fread(buf, 1, sizeof buf, f)) > 0) mft__text_append(&t, buf, n);
+    struct stat sb; /* one allocation of the right size when the size is known */
+    if (fstat(fileno(f), &sb) == 0 && S_ISREG(sb.st_mode) && sb.st_size > 0)
+        mft__text_reserve(&t, (size_t)sb.st_size + 1);
+    for (;;) {
+        mft__text_reserve(&t, 65536);
+        if (t.failed) break;
+        const size_t n = fread(t.data + t.length, 1, t.capacity - t.length, f);
+        t.length += n;
+        if (n == 0) break;
+    }
     const int bad = ferror(f) || t.failed;
     fclose(f);
     if (bad) {
@@ -158,7 +175,7 @@ void *mft__read_file(const char *path, size_t *size, mft_error *err) {
         return NULL;
     }
     *size = t.length;
-    return t.data != NULL ? t.data : calloc(1, 1); /* an empty file: a valid empty buffer */
+    return t.data;
 }
 
 char *mft__read_text_file(const char *path, mft_error *err) {

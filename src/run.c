@@ -418,12 +418,19 @@ struct mft_study {
     size_t units_done;
 };
 
-/* FNV-1a, 64 bits: a checksum against damaged files, not a cryptographic hash. */
+/* FNV-1a over 64-bit words (then the tail bytes): a checksum against damaged files, not a
+ * cryptographic hash; by words, as the blobs run to megabytes and are summed three times. */
 #define FNV_OFFSET 14695981039346656037ull
 #define FNV_PRIME 1099511628211ull
 static uint64_t fnv1a(uint64_t h, const void *data, size_t len) {
     const unsigned char *p = data;
-    for (size_t k = 0; k < len; ++k) h = (h ^ p[k]) * FNV_PRIME;
+    size_t k = 0;
+    for (; k + sizeof(uint64_t) <= len; k += sizeof(uint64_t)) {
+        uint64_t w;
+        memcpy(&w, p + k, sizeof w);
+        h = (h ^ w) * FNV_PRIME;
+    }
+    for (; k < len; ++k) h = (h ^ p[k]) * FNV_PRIME;
     return h;
 }
 
@@ -556,12 +563,19 @@ const char *mft_study_work_dir(const mft_study *st) {
 
 /* ---- unit blobs -------------------------------------------------------------------------
  * Native byte order (checked), every length explicit:
- *   "MFTUNIT1", u64 byte-order mark, u64 fingerprint hash, u64 unit, u64 cycles,
- *   u64 with_curves; per cycle: RECORD_DOUBLES doubles, u64 length + curve file text, and with
- *   curves per branch (loading, unloading) u64 n + 5n doubles (Δ, F, A, L, N); then u64 length
- *   + surface file text (0: none); then u64 FNV-1a of everything before. */
+ *   "MFTUNIT1", u64 byte-order mark, u64 fingerprint hash, u64 unit, u64 cycles, u64 flags
+ *   (UNIT_CURVES: with the curves as doubles; UNIT_TEXTS_APART: the texts are files of their
+ *   own); per cycle: RECORD_DOUBLES doubles, u64 length + curve file text, and with curves per
+ *   branch (loading, unloading) u64 n + 5n doubles (Δ, F, A, L, N); then u64 length + surface
+ *   file text (0: none); then u64 checksum of everything before.
+ * A computed blob holds the texts; stored, they become the work folder's files
+ * r<k>_F<i>_<mode>.csv and r<k>.csv (the very files of the output folder, hard-linked into it
+ * at assembly: no copy), and r<k>_F<i>.unit keeps the rest with the texts' lengths only,
+ * written last: a unit is done when its .unit file is there. */
 static const char UNIT_MAGIC[8] = {'M', 'F', 'T', 'U', 'N', 'I', 'T', '1'};
 #define UNIT_BYTE_ORDER 0x0102030405060708ull
+#define UNIT_CURVES 1u
+#define UNIT_TEXTS_APART 2u
 #define UNIT_HEADER_BYTES (8 + 5 * 8)
 #define UNIT_MIN_BYTES (UNIT_HEADER_BYTES + 8 + 8)
 
@@ -608,10 +622,10 @@ static const unsigned char *take_bytes(reader *r, size_t *len) {
     return n <= r->left ? take(r, (size_t)n) : take(r, SIZE_MAX);
 }
 
-/* Checks a blob's header against the study (and its checksum when full): MFT_OK and *unit,
- * or MFT_ERR_INVALID saying what is wrong with `what`. */
+/* Checks a blob's header against the study (and its checksum when full; apart: a stored
+ * .unit file): MFT_OK and *unit, or MFT_ERR_INVALID saying what is wrong with `what`. */
 static mft_status check_blob(const mft_study *st, const unsigned char *b, size_t size, int full,
-                             size_t *unit, const char *what, mft_error *err) {
+                             int apart, size_t *unit, const char *what, mft_error *err) {
     MFT__RETURN_IF(size < UNIT_MIN_BYTES || memcmp(b, UNIT_MAGIC, sizeof UNIT_MAGIC) != 0, err,
                    MFT_ERR_INVALID, "%s: not an mft unit (format %.8s)", what, UNIT_MAGIC);
     reader r = {b + sizeof UNIT_MAGIC, UNIT_HEADER_BYTES - sizeof UNIT_MAGIC, 0};
@@ -620,8 +634,10 @@ static mft_status check_blob(const mft_study *st, const unsigned char *b, size_t
     MFT__RETURN_IF(take_u64(&r) != st->fingerprint_hash, err, MFT_ERR_INVALID,
                    "%s: a unit of another study (its fingerprint differs: another scenario, "
                    "--set, --tolerance or mft version)", what);
-    const uint64_t u = take_u64(&r), cycles = take_u64(&r), with_curves = take_u64(&r);
-    MFT__RETURN_IF(u >= st->n_units || cycles != st->n_specs || with_curves != (st->n_real > 1),
+    const uint64_t u = take_u64(&r), cycles = take_u64(&r), flags = take_u64(&r);
+    MFT__RETURN_IF(u >= st->n_units || cycles != st->n_specs ||
+                       (flags & UNIT_CURVES) != (st->n_real > 1 ? UNIT_CURVES : 0) ||
+                       (flags & UNIT_TEXTS_APART) != (apart ? UNIT_TEXTS_APART : 0),
                    err, MFT_ERR_INVALID, "%s: unit %llu does not fit this study", what,
                    (unsigned long long)u);
     if (full) {
@@ -649,15 +665,23 @@ typedef struct {
     size_t surface_len;
 } unit_view;
 
+/* A length-prefixed text, or with apart its length alone (the text is a file). */
+static const char *take_text(reader *r, int apart, size_t *len) {
+    if (!apart) return (const char *)take_bytes(r, len);
+    const uint64_t n = take_u64(r);
+    *len = (size_t)n;
+    return NULL;
+}
+
 static mft_status decode_blob(const mft_study *st, const unsigned char *b, size_t size,
-                              unit_view *v, const char *what, mft_error *err) {
-    MFT__TRY(check_blob(st, b, size, 1, &v->unit, what, err));
+                              int apart, unit_view *v, const char *what, mft_error *err) {
+    MFT__TRY(check_blob(st, b, size, 1, apart, &v->unit, what, err));
     reader r = {b + UNIT_HEADER_BYTES, size - UNIT_HEADER_BYTES - sizeof(uint64_t), 0};
     for (size_t u = 0; u < st->n_specs; ++u) {
         unit_cycle *c = &v->c[u];
         const unsigned char *rec = take(&r, sizeof c->rec);
         if (rec) memcpy(&c->rec, rec, sizeof c->rec);
-        c->csv = (const char *)take_bytes(&r, &c->csv_len);
+        c->csv = take_text(&r, apart, &c->csv_len);
         for (int br = 0; br < 2; ++br) {
             c->n[br] = 0;
             c->curve[br] = NULL;
@@ -669,7 +693,7 @@ static mft_status decode_blob(const mft_study *st, const unsigned char *b, size_
                                         : SIZE_MAX);
         }
     }
-    v->surface = (const char *)take_bytes(&r, &v->surface_len);
+    v->surface = take_text(&r, apart, &v->surface_len);
     MFT__RETURN_IF(r.bad || r.left != 0, err, MFT_ERR_INVALID, "%s: damaged (inconsistent lengths)", what);
     return MFT_OK;
 }
@@ -723,7 +747,7 @@ mft_status mft_study_compute_unit(const mft_study *st, size_t unit, mft_progress
     put_u64(&b, st->fingerprint_hash);
     put_u64(&b, unit);
     put_u64(&b, st->n_specs);
-    put_u64(&b, st->n_real > 1);
+    put_u64(&b, st->n_real > 1 ? UNIT_CURVES : 0);
     if (sc->output.write_surfaces && i == 0) {
         char name[64];
         snprintf(name, sizeof name, "surfaces/r%u.csv", k);
@@ -791,15 +815,19 @@ mft_status mft_study_compute_unit(const mft_study *st, size_t unit, mft_progress
         mft__text_append(&b, &rec, sizeof rec);
         const mft_curve lc = mft_contact_loading_curve(contact);
         const mft_curve uc = mft_contact_unloading_curve(contact);
-        mft__text csv = {0};
-        status = curve_text(name, lc, uc, &csv, err);
-        put_bytes(&b, csv.data, csv.length);
-        mft__text_free(&csv);
-        if (status != MFT_OK) goto done;
+        /* the curve text goes straight into the blob, its length patched in after */
+        const size_t at = b.length;
+        put_u64(&b, 0);
+        if ((status = curve_text(name, lc, uc, &b, err)) != MFT_OK) goto done;
+        const uint64_t csv_len = b.length - at - sizeof csv_len;
+        if (!b.failed) memcpy(b.data + at, &csv_len, sizeof csv_len);
         if (st->n_real > 1) {
             put_branch(&b, lc);
             put_branch(&b, uc);
         }
+        if (u == 0) /* the other cycles need about as much as the first: room at once */
+            mft__text_reserve(&b, (st->n_specs - 1) * (b.length - at) * 9 / 8 + sizeof(uint64_t) +
+                                      surface_csv.length + 16);
         if (cycle_done && cycle_done(u + 1, st->n_specs, user)) {
             status = mft__error_set(err, MFT_ERR_INTERRUPTED, "run: interrupted");
             goto done;
@@ -905,7 +933,7 @@ static size_t scan_work_dir(mft_study *st, int mark) {
         size_t found = SIZE_MAX;
         if (f != NULL && fread(head, 1, sizeof head, f) == sizeof head &&
             fstat(fileno(f), &sb) == 0 && (size_t)sb.st_size >= UNIT_MIN_BYTES &&
-            check_blob(st, head, UNIT_MIN_BYTES, 0, &found, path, NULL) == MFT_OK &&
+            check_blob(st, head, UNIT_MIN_BYTES, 0, 1, &found, path, NULL) == MFT_OK &&
             found == unit && !st->done[unit]) {
             st->done[unit] = 1;
             ++st->units_done;
@@ -1004,21 +1032,80 @@ mft_status mft_study_open(mft_study *st, const char *out_dir, mft_error *err) {
     return MFT_OK;
 }
 
+/* The work folder's file of a unit's text: r<k>_F<i>_<mode>.csv for cycle u < n_specs, the
+ * surface r<k>.csv for u = n_specs. */
+static void text_file_path(const mft_study *st, size_t unit, size_t u, char *out, size_t size) {
+    const size_t k = unit / st->n_loads, i = unit % st->n_loads;
+    char name[128];
+    if (u < st->n_specs)
+        cycle_file_name(st, (long)k, i, u, name, sizeof name);
+    else
+        snprintf(name, sizeof name, "r%zu.csv", k);
+    snprintf(out, size, "%s/%s", st->work_dir, name);
+}
+
 mft_status mft_study_store_unit(mft_study *st, const void *blob, size_t size, size_t *unit_out,
                                 mft_error *err) {
     MFT__RETURN_IF(st == NULL || blob == NULL, err, MFT_ERR_INVALID, "run: NULL argument");
     MFT__RETURN_IF(!st->opened, err, MFT_ERR_INVALID, "run: store before mft_study_open");
-    size_t unit;
-    MFT__TRY(check_blob(st, blob, size, 1, &unit, "run: unit", err));
-    char path[PATH_CAP + 64];
-    unit_file_path(st, unit, path, sizeof path);
-    MFT__TRY(mft__write_file_atomic(path, blob, size, err));
-    if (!st->done[unit]) {
-        st->done[unit] = 1;
+    unit_view *v = malloc(sizeof *v);
+    MFT__RETURN_IF(v == NULL, err, MFT_ERR_NOMEM, "run: out of memory");
+    mft_status status = decode_blob(st, blob, size, 0, v, "run: unit", err);
+    char path[PATH_CAP + 256];
+    /* the texts first, as the files they will be; the .unit file last, with their lengths */
+    for (size_t u = 0; status == MFT_OK && u <= st->n_specs; ++u) {
+        const char *text = u < st->n_specs ? v->c[u].csv : v->surface;
+        const size_t len = u < st->n_specs ? v->c[u].csv_len : v->surface_len;
+        if (len == 0) continue;
+        text_file_path(st, v->unit, u, path, sizeof path);
+        status = mft__write_file_atomic(path, text, len, err);
+    }
+    mft__text rec = {0};
+    if (status == MFT_OK) {
+        mft__text_append(&rec, blob, UNIT_HEADER_BYTES);
+        const uint64_t flags = (st->n_real > 1 ? UNIT_CURVES : 0) | UNIT_TEXTS_APART;
+        if (!rec.failed) memcpy(rec.data + UNIT_HEADER_BYTES - sizeof flags, &flags, sizeof flags);
+        for (size_t u = 0; u < st->n_specs; ++u) {
+            const unit_cycle *c = &v->c[u];
+            mft__text_append(&rec, &c->rec, sizeof c->rec);
+            put_u64(&rec, c->csv_len);
+            for (int br = 0; st->n_real > 1 && br < 2; ++br) {
+                put_u64(&rec, c->n[br]);
+                mft__text_append(&rec, c->curve[br], 5 * c->n[br] * sizeof(double));
+            }
+        }
+        put_u64(&rec, v->surface_len);
+        put_u64(&rec, fnv1a(FNV_OFFSET, rec.data, rec.length));
+        unit_file_path(st, v->unit, path, sizeof path);
+        status = rec.failed ? mft__error_set(err, MFT_ERR_NOMEM, "run: out of memory")
+                            : mft__write_file_atomic(path, rec.data, rec.length, err);
+    }
+    if (status == MFT_OK && !st->done[v->unit]) {
+        st->done[v->unit] = 1;
         ++st->units_done;
     }
-    if (unit_out) *unit_out = unit;
-    return MFT_OK;
+    if (status == MFT_OK && unit_out) *unit_out = v->unit;
+    mft__text_free(&rec);
+    free(v);
+    return status;
+}
+
+/* A stored text into the staging folder: a hard link (the bytes are written once), or a copy
+ * where the file system has none. *damaged when the work folder's file is not as stored. */
+static mft_status place_file(const char *src, const char *dst, size_t len, int *damaged,
+                             mft_error *err) {
+    struct stat sb;
+    if (stat(src, &sb) != 0 || (size_t)sb.st_size != len) {
+        *damaged = 1;
+        return mft__error_set(err, MFT_ERR_IO, "%s is missing or not of its %zu bytes", src, len);
+    }
+    if (link(src, dst) == 0) return MFT_OK;
+    size_t n = 0;
+    void *data = mft__read_file(src, &n, err);
+    if (data == NULL) return err ? err->status : MFT_ERR_IO;
+    const mft_status status = mft__write_file_atomic(dst, data, n, err);
+    free(data);
+    return status;
 }
 
 /* ---- the output folder from the units ------------------------------------------------------ */
@@ -1072,31 +1159,22 @@ mft_status mft_study_assemble(mft_study *st, mft_error *err) {
             status = err ? err->status : MFT_ERR_IO;
             goto done;
         }
-        if (decode_blob(st, data, size, view, file, err) != MFT_OK || view->unit != unit) {
-            /* a resumed run computes it again */
-            unlink(file);
-            st->done[unit] = 0;
-            --st->units_done;
-            status = mft__error_set(err, MFT_ERR_IO,
-                                    "run: %s is damaged (%s); it was removed: run again with "
-                                    "--resume to compute it again",
-                                    file, err && err->message[0] ? err->message : "wrong unit");
-            goto done;
-        }
-        if (view->surface_len > 0) {
+        int damaged = decode_blob(st, data, size, 1, view, file, err) != MFT_OK ||
+                      view->unit != unit;
+        char src[PATH_CAP + 256];
+        if (!damaged && view->surface_len > 0) {
+            text_file_path(st, unit, n_specs, src, sizeof src);
             snprintf(path, sizeof path, "%s/r%u.csv", surfaces_dir, k);
-            if ((status = mft__write_file_atomic(path, view->surface, view->surface_len, err)) !=
-                MFT_OK)
-                goto done;
+            status = place_file(src, path, view->surface_len, &damaged, err);
         }
-        for (size_t u = 0; u < n_specs; ++u) {
+        for (size_t u = 0; !damaged && status == MFT_OK && u < n_specs; ++u) {
             const unit_cycle *c = &view->c[u];
             char name[128], rel[160];
             cycle_file_name(st, k, i, u, name, sizeof name);
+            text_file_path(st, unit, u, src, sizeof src);
             snprintf(path, sizeof path, "%s/%s", curves_dir, name);
             snprintf(rel, sizeof rel, "curves/%s", name);
-            if ((status = mft__write_file_atomic(path, c->csv, c->csv_len, err)) != MFT_OK)
-                goto done;
+            if ((status = place_file(src, path, c->csv_len, &damaged, err)) != MFT_OK) break;
             const size_t slot = (u * n_loads + i) * n_real + k;
             scalars[slot] = c->rec.s;
             add_run_json(cJSON_GetObjectItemCaseSensitive(root, "runs"), sc, k, &st->specs[u],
@@ -1111,6 +1189,17 @@ mft_status mft_study_assemble(mft_study *st, mft_error *err) {
                 goto done;
             }
         }
+        if (damaged) { /* a resumed run computes it again */
+            unlink(file);
+            st->done[unit] = 0;
+            --st->units_done;
+            status = mft__error_set(err, MFT_ERR_IO,
+                                    "run: unit %s is damaged (%s); it was removed: run again "
+                                    "with --resume to compute it again",
+                                    file, err && err->message[0] ? err->message : "wrong unit");
+            goto done;
+        }
+        if (status != MFT_OK) goto done;
         free(data);
         data = NULL;
     }
