@@ -20,6 +20,15 @@ pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 pkg_check_modules(UDUNITS REQUIRED IMPORTED_TARGET udunits)
 find_package(OpenMP COMPONENTS C)
+# MPI (docs/cluster.md): only the mft command uses it (app/mpi_run.c); the library stays
+# MPI-free. On by default when an MPI C library is found (Debian: openmpi-bin libopenmpi-dev).
+find_package(MPI COMPONENTS C)
+find_package(Threads)
+option(MFT_WITH_MPI "mpirun -n N mft run: the cycles shared over MPI ranks" ${MPI_C_FOUND})
+if(MFT_WITH_MPI AND NOT (MPI_C_FOUND AND Threads_FOUND))
+  message(FATAL_ERROR "MFT_WITH_MPI=ON, but no MPI C library (or no threads) was found "
+          "(Debian: apt-get install openmpi-bin libopenmpi-dev)")
+endif()
 
 set(MFT_WARNINGS -Wall -Wextra -Wshadow -Wconversion -Wstrict-prototypes
     -Wmissing-prototypes -Wpedantic -Wformat=2 -Wundef)
@@ -72,6 +81,14 @@ target_compile_options(mft_cli PRIVATE ${MFT_WARNINGS})
 target_compile_definitions(mft_cli PRIVATE _POSIX_C_SOURCE=200809L
                            MFT_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/mft")
 target_link_libraries(mft_cli PRIVATE mft_static)
+if(MFT_WITH_MPI)
+  target_sources(mft_cli PRIVATE app/mpi_run.c)
+  # MPI::MPI_C's include folders are imported, hence SYSTEM: its headers do not meet -Werror
+  target_link_libraries(mft_cli PRIVATE MPI::MPI_C Threads::Threads)
+  target_compile_definitions(mft_cli PRIVATE MFT_WITH_MPI=1)
+else()
+  target_compile_definitions(mft_cli PRIVATE MFT_WITH_MPI=0)
+endif()
 
 install(TARGETS mft_static mft_shared mft_cli
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

@@ -5,7 +5,10 @@
 #include <stddef.h>
 #include <stdio.h>
 
+#include <time.h>
+
 #include "mft/plot.h"
+#include "mft/scenario.h"
 
 /* Exit codes of every subcommand; CLI_HELP: --help was shown, exit 0. */
 enum { EXIT_OK = 0, EXIT_FAILURE_RUN = 1, EXIT_USAGE = 2, CLI_HELP = -1 };
@@ -34,8 +37,9 @@ typedef struct {
     int quiet;
     int allow_realization; /* set by the caller before parsing */
     unsigned realization;
-    int allow_force; /* set by the caller before parsing: --force and --tolerance */
+    int allow_force; /* set by the caller before parsing: --force, --resume, --tolerance */
     int force;
+    int resume;
     double tolerance; /* Muller integration tolerance, 0 = the library's default */
 } cli_scenario_args;
 
@@ -48,6 +52,24 @@ int cli_parse_scenario_args(int argc, char **argv, const char *command, cli_scen
  * output folder left unchanged); a second signal ends the process. */
 void cli_catch_interrupts(void);
 int cli_interrupted(void);
+
+/* Progress of `mft run` on standard error (an mft_progress_fn and its state): the first call
+ * gives the cycles already done (a resumed run says how many), then at most two lines a second
+ * and the last one: "mft: 12/40 cycles, 3.1 cycles/s, 3.9 s elapsed, ~9.0 s left". Returns
+ * non-zero once a SIGINT or SIGTERM came (cli_interrupted). */
+typedef struct {
+    int quiet, started;
+    size_t base; /* cycles done before this process started */
+    struct timespec start, last;
+} cli_progress;
+void cli_progress_init(cli_progress *p, int quiet);
+int cli_progress_report(size_t done, size_t total, void *user);
+
+/* mft run in this process alone; the scenario is loaded already. */
+int cli_run_serial(const cli_scenario_args *args, const char *out_dir, const mft_scenario *sc);
+/* mft run as one of several MPI ranks (app/mpi_run.c, built with MFT_WITH_MPI): rank 0 loads
+ * the scenario, hands out the units, stores and assembles; the exit status of the run. */
+int cli_run_mpi(const cli_scenario_args *args, const char *out_dir);
 
 /* Decimal digits only, at most 10^9; 0 on success. */
 int cli_parse_unsigned(const char *text, unsigned *out);

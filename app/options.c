@@ -38,6 +38,8 @@ int cli_parse_scenario_args(int argc, char **argv, const char *command, cli_scen
             out->quiet = 1;
         } else if (strcmp(a, "--force") == 0 && out->allow_force) {
             out->force = 1;
+        } else if (strcmp(a, "--resume") == 0 && out->allow_force) {
+            out->resume = 1;
         } else if (strcmp(a, "--tolerance") == 0 && out->allow_force) {
             char *end = NULL;
             out->tolerance = ++i < argc ? strtod(argv[i], &end) : 0.0;

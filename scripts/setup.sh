@@ -3,12 +3,14 @@
 #   reference  reproduce the paper's figures into results/ (runs, figures, report.md)
 #   test       run the whole test suite (strict warnings as errors, then ASan+UBSan, then
 #              valgrind memcheck, then each fuzz harness over its seed corpus)
-# Usage: bash scripts/setup.sh reference|test
+#   deps       only install what is missing (both lists below)
+# Usage: bash scripts/setup.sh reference|test|deps
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 PACKAGES=(build-essential cmake pkg-config libgsl-dev libinih-dev libcjson-dev
-          libudunits2-dev libcmocka-dev gnuplot-nox valgrind)
+          libudunits2-dev libcmocka-dev gnuplot-nox valgrind
+          openmpi-bin libopenmpi-dev)   # MPI: mpirun -n N mft run (docs/cluster.md)
 # the test command also fuzzes (briefly) with clang's libFuzzer
 FUZZ_PACKAGES=(clang libclang-rt-14-dev)
 JOBS=$(nproc 2>/dev/null || echo 2)
@@ -55,8 +57,11 @@ test)
     echo "setup: every parser's fuzz harness once over its seed corpus (fuzz/README.md)"
     MFT_FUZZ_BUILD="$PWD/build-fuzz" bash fuzz/run.sh 0
     ;;
+deps)
+    install_missing "${FUZZ_PACKAGES[@]}"
+    ;;
 *)
-    echo "usage: bash scripts/setup.sh reference|test" >&2
+    echo "usage: bash scripts/setup.sh reference|test|deps" >&2
     exit 2
     ;;
 esac
