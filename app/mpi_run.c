@@ -251,7 +251,7 @@ static int poll_local(root_state *r, int running) {
         if (st == MFT_ERR_INTERRUPTED)
             root_fail(r, st, "run: interrupted by a signal");
         else
-            root_fail(r, st, "run: rank 0, unit %s: %s", name, err.message);
+            root_fail(r, st, "run: rank 0: unit %s: %s", name, err.message);
     }
     free(blob);
     const long next = take_unit(r);

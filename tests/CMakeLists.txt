@@ -24,7 +24,7 @@ function(mft_add_test name)
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "CMOCKA_MESSAGE_OUTPUT=stdout")
 endfunction()
 
-foreach(name IN ITEMS test_jkr test_muller test_scenario test_surface test_contact test_cli
+foreach(name IN ITEMS test_jkr test_muller test_scenario test_surface test_contact test_run test_cli
                      test_bad_input test_extremes test_fit test_fit_cli)
   mft_add_test(${name})
 endforeach()
@@ -34,4 +34,21 @@ add_test(NAME install_check COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_che
          ${PROJECT_BINARY_DIR})
 if(MFT_SANITIZE)
   set_tests_properties(install_check PROPERTIES ENVIRONMENT "CFLAGS=-fsanitize=address,undefined")
+endif()
+
+# mft run interrupted and resumed (shell: background runs, signals, inodes).
+add_test(NAME run_resume COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_resume.sh
+         $<TARGET_FILE:mft_cli> ${PROJECT_SOURCE_DIR})
+# mpirun -n 2 and -n 3 against the serial run, a killed rank, SIGTERM, a failing unit.
+# OpenMPI does not free everything at exit (its own, known): LeakSanitizer would fail every
+# run, so leak detection is off for this test alone under MFT_SANITIZE (the serial paths are
+# leak-checked by the other tests and valgrind.sh); the other ASan and UBSan checks stay on.
+if(MFT_WITH_MPI)
+  add_test(NAME mpi_run COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/mpi_run.sh
+           $<TARGET_FILE:mft_cli> ${PROJECT_SOURCE_DIR})
+  if(MFT_SANITIZE)
+    set_tests_properties(mpi_run PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+  endif()
+  # the two share the machine's two cores with the other tests; mpi_run's timings need them
+  set_tests_properties(mpi_run PROPERTIES RUN_SERIAL TRUE)
 endif()

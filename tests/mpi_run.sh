@@ -1,0 +1,85 @@
+#!/usr/bin/env bash
+# tests/mpi_run.sh MFT SOURCE_DIR: `mpirun -n N mft run` (built with MFT_WITH_MPI) writes the
+# files of the serial run, byte for byte, with 2 ranks and with 3 on 2 cores; after a rank is
+# killed (kill -9) or mpirun gets SIGTERM the finished units are kept and --resume (under mpirun
+# or alone) completes the run without computing them again; a unit that fails on a rank fails
+# the whole run at once with a message naming the rank, the unit and the cause.
+source "$(dirname "$0")/run_lib.sh"
+# CI runs as root, which mpirun refuses unless told; containers often forbid the ptrace-based
+# single-copy transfers of OpenMPI's shared-memory transport; 3 ranks on 2 cores need
+# oversubscription. Every mpirun here is bounded in time: a hang fails the test.
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+export OMPI_MCA_btl_vader_single_copy_mechanism=none
+export OMP_NUM_THREADS=1
+mpi() { timeout 120 mpirun --oversubscribe "$@"; }
+# mpi_bg N ARGS...: mpirun in the background, its pid in $pid (the ranks are its children)
+mpi_bg() { local n=$1; shift; mpirun --oversubscribe -n "$n" "$@" & pid=$!; }
+# wait_bounded PID: its exit status, or 124 after killing it when it takes over 120 s
+wait_bounded() {
+    for _ in $(seq 1200); do kill -0 "$1" 2>/dev/null || { wait "$1"; return; }; sleep 0.1; done
+    kill -KILL "$1"; wait "$1"; return 124
+}
+
+S=(examples/paper/sigma5.ini --set surface.side=5mm --set surface.realizations=5
+   --set "protocol.max_load=20 mN, 25 mN")
+"$MFT" run "${S[@]}" -q -o "$tmp/serial" || { echo "the serial run failed"; exit 1; }
+mpi -n 2 "$MFT" run "${S[@]}" -o "$tmp/n2" 2>"$tmp/n2.err"
+check "2 ranks: exit 0" [ $? -eq 0 ]
+check "2 ranks: the serial run's files" same_tree "$tmp/serial" "$tmp/n2"
+check "2 ranks: progress with rate and time left" contains "$tmp/n2.err" "40/40 cycles,"
+check "2 ranks: one progress (rank 0's)" [ "$(grep -c '40/40 cycles' "$tmp/n2.err")" -eq 1 ]
+mpi -n 3 "$MFT" run "${S[@]}" -q -o "$tmp/n3"
+check "3 ranks on 2 cores: exit 0" [ $? -eq 0 ]
+check "3 ranks on 2 cores: the serial run's files" same_tree "$tmp/serial" "$tmp/n3"
+
+# a longer run for the interruptions
+B=(examples/paper/sigma5.ini --set surface.side=5mm --set surface.realizations=40)
+"$MFT" run "${B[@]}" -q -o "$tmp/big" || { echo "the serial run failed"; exit 1; }
+
+mpi_bg 2 "$MFT" run "${B[@]}" -q -o "$tmp/k"
+check "killed rank: units are kept while it runs" wait_units "$tmp/k.resume" 3 $pid
+victim=$(pgrep -P $pid | tail -1)
+kill -KILL "$victim"
+wait_bounded $pid
+rc=$?
+check "killed rank: mpirun fails (not a hang)" [ $rc -ne 0 ] && [ $rc -ne 124 ]
+check "killed rank: no output folder" [ ! -e "$tmp/k" ]
+n=$(units_in "$tmp/k.resume")
+inodes "$tmp/k.resume" >"$tmp/k.inodes"
+mpi -n 2 "$MFT" run "${B[@]}" -o "$tmp/k" --resume 2>"$tmp/k.err"
+check "killed rank, --resume: exit 0" [ $? -eq 0 ]
+check "killed rank, --resume: counts what was done" contains "$tmp/k.err" \
+    "resuming: $((4 * n)) of 160 cycles already done"
+check "killed rank, --resume: the serial run's files" same_tree "$tmp/big" "$tmp/k"
+check "killed rank, --resume: finished units not computed again" same_inodes "$tmp/k.inodes" "$tmp/k"
+
+mpi_bg 2 "$MFT" run "${B[@]}" -q -o "$tmp/t" 2>"$tmp/t.err"
+check "SIGTERM: units are kept while it runs" wait_units "$tmp/t.resume" 3 $pid
+kill -TERM $pid
+wait_bounded $pid
+rc=$?
+check "SIGTERM: mpirun fails (not a hang)" [ $rc -ne 0 ] && [ $rc -ne 124 ]
+check "SIGTERM: no output folder" [ ! -e "$tmp/t" ]
+inodes "$tmp/t.resume" >"$tmp/t.inodes"
+"$MFT" run "${B[@]}" -q -o "$tmp/t" --resume
+check "SIGTERM, --resume alone (no mpirun): exit 0" [ $? -eq 0 ]
+check "SIGTERM, --resume alone: the serial run's files" same_tree "$tmp/big" "$tmp/t"
+check "SIGTERM, --resume alone: finished units not computed again" same_inodes "$tmp/t.inodes" "$tmp/t"
+
+# realization 3 of this lattice has overlapping caps (a real failure; realizations 0-2 are fine)
+L=(examples/paper/sigma0.ini --set surface.density=2.8e7 --set surface.height_sigma=8um
+   --set surface.side=3mm --set surface.seed=2 --set surface.realizations=8)
+mpi -n 2 "$MFT" run "${L[@]}" -q -o "$tmp/f" 2>"$tmp/f.err"
+rc=$?
+check "failing unit: non-zero exit (not a hang)" [ $rc -ne 0 ] && [ $rc -ne 124 ]
+check "failing unit: names rank, unit and cause" \
+    grep -qE "mft: run: rank [0-9]: unit r3_F0: surface: lattice caps overlap" "$tmp/f.err"
+check "failing unit: one message" [ "$(grep -c 'lattice caps overlap' "$tmp/f.err")" -eq 1 ]
+check "failing unit: no output folder" [ ! -e "$tmp/f" ]
+check "failing unit: finished units kept" [ "$(units_in "$tmp/f.resume")" -ge 1 ]
+check "failing unit: says so" contains "$tmp/f.err" "finished cycles are kept in $tmp/f.resume"
+mpi -n 2 "$MFT" run "${L[@]}" -q -o "$tmp/f" --resume --set surface.seed=3 2>"$tmp/f2.err"
+check "--resume on a changed scenario under mpirun: refused" [ $? -eq 1 ]
+check "--resume on a changed scenario under mpirun: names the key" contains "$tmp/f2.err" \
+    "scenario.surface.seed differs"
+finish
