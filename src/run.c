@@ -1190,13 +1190,15 @@ mft_status mft_study_assemble(mft_study *st, mft_error *err) {
             }
         }
         if (damaged) { /* a resumed run computes it again */
+            char cause[MFT_ERROR_MESSAGE_MAX];
+            snprintf(cause, sizeof cause, "%s", err && err->message[0] ? err->message : "wrong unit");
             unlink(file);
             st->done[unit] = 0;
             --st->units_done;
             status = mft__error_set(err, MFT_ERR_IO,
                                     "run: unit %s is damaged (%s); it was removed: run again "
                                     "with --resume to compute it again",
-                                    file, err && err->message[0] ? err->message : "wrong unit");
+                                    file, cause);
             goto done;
         }
         if (status != MFT_OK) goto done;
