@@ -28,9 +28,10 @@ static void usage(FILE *out) {
             "viscoelastic detachment at every micro-contact (MFT).\n"
             "\n"
             "Commands:\n"
-            "  run SCENARIO [-o DIR] [--set SECTION.KEY=VALUE]...\n"
+            "  run SCENARIO [-o DIR] [--set SECTION.KEY=VALUE]... [--resume]\n"
             "                 run every loading-unloading cycle of a scenario file and write\n"
             "                 DIR/summary.json, DIR/curves/*.csv and DIR/surfaces/*.csv\n"
+            "                 (mpirun -n N mft run ...: shared over N MPI ranks)\n"
             "  surface SCENARIO -o FILE [--realization K]\n"
             "                 write the asperity CSV a scenario's realization would use\n"
             "  plot DIR...    draw the figures of run folders (PNG and PDF, gnuplot)\n"
@@ -57,7 +58,7 @@ int main(int argc, char **argv) {
         return EXIT_OK;
     }
     if (strcmp(cmd, "-V") == 0 || strcmp(cmd, "--version") == 0) {
-        printf("mft %s\n", mft_version());
+        printf("mft %s%s\n", mft_version(), MFT_WITH_MPI ? " (with MPI)" : "");
         return EXIT_OK;
     }
     if (strcmp(cmd, "run") == 0) return cmd_run(argc - 1, argv + 1);

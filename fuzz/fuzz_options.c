@@ -72,6 +72,8 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
         for (size_t i = 0; i < a.override_count; ++i)
             FUZZ_CHECK(is_argument(argv, argc, a.overrides[i]), "override %zu", i);
         FUZZ_CHECK(a.allow_force || !a.force, "--force set though not allowed");
+        FUZZ_CHECK(a.allow_force || !a.resume, "--resume set though not allowed");
+        FUZZ_CHECK(a.resume == 0 || a.resume == 1, "resume %d", a.resume);
         FUZZ_CHECK(a.allow_realization || a.realization == 0, "--realization not allowed");
         FUZZ_CHECK(a.realization <= 1000000000u, "realization %u", a.realization);
         FUZZ_CHECK(a.quiet == 0 || a.quiet == 1, "quiet %d", a.quiet);

@@ -121,7 +121,8 @@ const char *mft_study_work_dir(const mft_study *study);
 /* Checks a blob made by mft_study_compute_unit (of a study with the same fingerprint: another
  * process's is fine) and writes it atomically into the work folder as r<k>_F<i>.unit;
  * *unit (may be NULL) gets its unit index. A blob of another study, of another format or
- * damaged is refused (MFT_ERR_INVALID) and nothing is written. */
+ * damaged is refused (MFT_ERR_INVALID) and nothing is written. Not thread-safe with the
+ * study's other calls, except mft_study_compute_unit (which may run meanwhile). */
 mft_status mft_study_store_unit(mft_study *study, const void *blob, size_t size, size_t *unit,
                                 mft_error *err);
 
