@@ -1050,7 +1050,7 @@ mft_status mft_study_store_unit(mft_study *st, const void *blob, size_t size, si
     MFT__RETURN_IF(!st->opened, err, MFT_ERR_INVALID, "run: store before mft_study_open");
     unit_view *v = malloc(sizeof *v);
     MFT__RETURN_IF(v == NULL, err, MFT_ERR_NOMEM, "run: out of memory");
-    mft_status status = decode_blob(st, blob, size, 0, v, "run: unit", err);
+    mft_status status = decode_blob(st, blob, size, 0, v, "unit blob", err);
     char path[PATH_CAP + 256];
     /* the texts first, as the files they will be; the .unit file last, with their lengths */
     for (size_t u = 0; status == MFT_OK && u <= st->n_specs; ++u) {

@@ -60,6 +60,7 @@ wait_bounded $pid
 rc=$?
 check "SIGTERM: mpirun fails (not a hang)" [ $rc -ne 0 ] && [ $rc -ne 124 ]
 check "SIGTERM: no output folder" [ ! -e "$tmp/t" ]
+check "SIGTERM: rank 0 says so" contains "$tmp/t.err" "run: interrupted by a signal after"
 inodes "$tmp/t.resume" >"$tmp/t.inodes"
 "$MFT" run "${B[@]}" -q -o "$tmp/t" --resume
 check "SIGTERM, --resume alone (no mpirun): exit 0" [ $? -eq 0 ]

@@ -2,7 +2,10 @@
 # tests/valgrind.sh BUILD_DIR: the library's tests and the mft command under valgrind memcheck;
 # any memory error or leak (definite, indirect or possible) fails. tests/valgrind.supp lists
 # the suppressions (UDUNITS-2's unit database, libgomp's thread pool) and why. The tests that
-# start other processes (test_cli, test_bad_input) are covered by running the command here.
+# start other processes (test_cli, test_bad_input, run_resume) are covered by running the
+# command here. mpirun (mpi_run) is not run under valgrind: OpenMPI's own allocations, never
+# freed, and its shared-memory transport would drown mft's in reports; the MPI driver's code
+# runs under ASan+UBSan instead (ctest mpi_run in build-asan).
 set -uo pipefail
 build=$(cd "$1" && pwd)
 src=$(cd "$(dirname "$0")/.." && pwd)
