@@ -8,7 +8,6 @@
 #include <time.h>
 
 #include "mft/plot.h"
-#include "mft/scenario.h"
 
 /* Exit codes of every subcommand; CLI_HELP: --help was shown, exit 0. */
 enum { EXIT_OK = 0, EXIT_FAILURE_RUN = 1, EXIT_USAGE = 2, CLI_HELP = -1 };
@@ -65,8 +64,9 @@ typedef struct {
 void cli_progress_init(cli_progress *p, int quiet);
 int cli_progress_report(size_t done, size_t total, void *user);
 
-/* mft run in this process alone; the scenario is loaded already. */
-int cli_run_serial(const cli_scenario_args *args, const char *out_dir, const mft_scenario *sc);
+/* mft run in this process alone: loads the scenario, runs, says where the results are; the
+ * exit status. */
+int cli_run_serial(const cli_scenario_args *args, const char *out_dir);
 /* mft run as one of several MPI ranks (app/mpi_run.c, built with MFT_WITH_MPI): rank 0 loads
  * the scenario, hands out the units, stores and assembles; the exit status of the run. */
 int cli_run_mpi(const cli_scenario_args *args, const char *out_dir);

@@ -103,7 +103,19 @@ static int launched_ranks(void) {
     return getenv("PMIX_RANK") != NULL ? -1 : 0;
 }
 
-int cli_run_serial(const cli_scenario_args *args, const char *out_dir, const mft_scenario *sc) {
+int cli_run_serial(const cli_scenario_args *args, const char *out_dir) {
+    mft_scenario *sc = malloc(sizeof *sc);
+    if (sc == NULL) {
+        cli_error("out of memory");
+        return EXIT_FAILURE_RUN;
+    }
+    mft_error err = {0};
+    if (mft_scenario_load(args->scenario, args->overrides, args->override_count, sc, &err) !=
+        MFT_OK) {
+        cli_error("%s", err.message);
+        free(sc);
+        return EXIT_FAILURE_RUN;
+    }
     cli_progress ps;
     cli_progress_init(&ps, args->quiet);
     const mft_run_options opts = {.muller_tolerance = args->tolerance,
@@ -111,8 +123,9 @@ int cli_run_serial(const cli_scenario_args *args, const char *out_dir, const mft
                                   .resume = args->resume,
                                   .progress = cli_progress_report,
                                   .progress_user = &ps};
-    mft_error err = {0};
-    if (mft_run_scenario(sc, out_dir, &opts, &err) != MFT_OK) {
+    const mft_status st = mft_run_scenario(sc, out_dir, &opts, &err);
+    free(sc);
+    if (st != MFT_OK) {
         cli_error("%s", err.message);
         return EXIT_FAILURE_RUN;
     }
@@ -141,17 +154,5 @@ int cmd_run(int argc, char **argv) {
         return EXIT_FAILURE_RUN;
     }
 #endif
-    mft_scenario *sc = malloc(sizeof *sc);
-    if (sc == NULL) {
-        cli_error("out of memory");
-        return EXIT_FAILURE_RUN;
-    }
-    mft_error err = {0};
-    int rc = EXIT_FAILURE_RUN;
-    if (mft_scenario_load(args.scenario, args.overrides, args.override_count, sc, &err) != MFT_OK)
-        cli_error("%s", err.message);
-    else
-        rc = cli_run_serial(&args, out_dir, sc);
-    free(sc);
-    return rc;
+    return cli_run_serial(&args, out_dir);
 }

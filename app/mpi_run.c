@@ -450,14 +450,9 @@ int cli_run_mpi(const cli_scenario_args *args, const char *out_dir) {
     int ok = sc != NULL && provided >= MPI_THREAD_FUNNELED;
     if (!ok) cli_error("run: rank %d: %s", rank, sc ? "MPI has no MPI_THREAD_FUNNELED" : "out of memory");
     mft_error err = {0};
-    if (all_ok(ok) && ranks == 1) { /* mpirun -n 1, or a PMIx launch of one task */
-        int rc = EXIT_FAILURE_RUN;
-        if (mft_scenario_load(args->scenario, args->overrides, args->override_count, sc, &err) !=
-            MFT_OK)
-            cli_error("%s", err.message);
-        else
-            rc = cli_run_serial(args, out_dir, sc);
+    if (all_ok(ok) && ranks == 1) { /* a PMIx launch of one task */
         free(sc);
+        const int rc = cli_run_serial(args, out_dir);
         MPI_Finalize();
         return rc;
     }
