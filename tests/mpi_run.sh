@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # tests/mpi_run.sh MFT SOURCE_DIR: `mpirun -n N mft run` (built with MFT_WITH_MPI) writes the
 # files of the serial run, byte for byte, with 2 ranks and with 3 on 2 cores; after a rank is
-# killed (kill -9) or mpirun gets SIGTERM the finished units are kept and --resume (under mpirun
+# killed (kill -9) or the ranks get SIGTERM the finished units are kept and --resume (under mpirun
 # or alone) completes the run without computing them again; a unit that fails on a rank fails
 # the whole run at once with a message naming the rank, the unit and the cause.
+# The ranks are found as mpirun's children (pgrep -P), and signalled by their pids.
 source "$(dirname "$0")/run_lib.sh"
 # CI runs as root, which mpirun refuses unless told; containers often forbid the ptrace-based
 # single-copy transfers of OpenMPI's shared-memory transport; 3 ranks on 2 cores need
@@ -53,14 +54,17 @@ check "killed rank, --resume: counts what was done" contains "$tmp/k.err" \
 check "killed rank, --resume: the serial run's files" same_tree "$tmp/big" "$tmp/k"
 check "killed rank, --resume: finished units not computed again" same_inodes "$tmp/k.inodes" "$tmp/k"
 
+# SIGTERM to every rank, as Slurm sends it at a time limit (mpirun passes a SIGTERM of its
+# own on only after about a second, by which time this run could be over)
 mpi_bg 2 "$MFT" run "${B[@]}" -q -o "$tmp/t" 2>"$tmp/t.err"
 check "SIGTERM: units are kept while it runs" wait_units "$tmp/t.resume" 3 $pid
-kill -TERM $pid
+kill -TERM $(pgrep -P $pid)
 wait_bounded $pid
 rc=$?
 check "SIGTERM: mpirun fails (not a hang)" [ $rc -ne 0 ] && [ $rc -ne 124 ]
 check "SIGTERM: no output folder" [ ! -e "$tmp/t" ]
 check "SIGTERM: rank 0 says so" contains "$tmp/t.err" "run: interrupted by a signal after"
+check "SIGTERM: says where the cycles are" contains "$tmp/t.err" "finished cycles are kept in $tmp/t.resume"
 inodes "$tmp/t.resume" >"$tmp/t.inodes"
 "$MFT" run "${B[@]}" -q -o "$tmp/t" --resume
 check "SIGTERM, --resume alone (no mpirun): exit 0" [ $? -eq 0 ]
