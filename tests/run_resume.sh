@@ -39,6 +39,11 @@ check "--resume: finished units not computed again" same_inodes "$tmp/inodes" "$
 check "--resume: the work folder is gone" [ ! -e "$tmp/res.resume" ]
 check "progress: rate and time left" contains "$tmp/resume.err" "cycles/s"
 
+"$MFT" run "${S[@]}" -q -o "$tmp/fresh" --resume 2>"$tmp/fresh.err"
+check "--resume with nothing to resume: an ordinary run" same_tree "$tmp/ref" "$tmp/fresh"
+check "--resume with nothing to resume: says nothing about resuming" \
+    bash -c "! grep -q resuming '$tmp/fresh.err'"
+
 "$MFT" run "${S[@]}" -q -o "$tmp/busy" 2>/dev/null &
 pid=$!
 wait_units "$tmp/busy.resume" 1 $pid

@@ -42,6 +42,8 @@ static void test_help_and_version(void **state) {
     assert_non_null(strstr(out, "run SCENARIO"));
     assert_int_equal(run_mft("run --help", out, sizeof out), 0);
     assert_non_null(strstr(out, "summary.json"));
+    assert_non_null(strstr(out, "--resume"));
+    assert_non_null(strstr(out, "mpirun -n N mft run"));
     assert_int_equal(run_mft("frobnicate", out, sizeof out), 2);
     assert_non_null(strstr(out, "unknown command"));
     assert_int_equal(run_mft("run examples/paper/smooth.ini --bogus", out, sizeof out), 2);
