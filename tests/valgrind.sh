@@ -2,7 +2,10 @@
 # tests/valgrind.sh BUILD_DIR: the library's tests and the mft command under valgrind memcheck;
 # any memory error or leak (definite, indirect or possible) fails. tests/valgrind.supp lists
 # the suppressions (UDUNITS-2's unit database, libgomp's thread pool) and why. The tests that
-# start other processes (test_cli, test_bad_input) are covered by running the command here.
+# start other processes (test_cli, test_bad_input, run_resume) are covered by running the
+# command here. mpirun (mpi_run) is not run under valgrind: OpenMPI's own allocations, never
+# freed, and its shared-memory transport would drown mft's in reports; the MPI driver's code
+# runs under ASan+UBSan instead (ctest mpi_run in build-asan).
 set -uo pipefail
 build=$(cd "$1" && pwd)
 src=$(cd "$(dirname "$0")/.." && pwd)
@@ -30,7 +33,7 @@ lane() { for t in "$@"; do [ -x "$build/tests/$t" ] && check "$t" 0 "$build/test
 cd "$src"
 # two lanes for two cores, the longest tests apart
 lane test_contact test_scenario test_jkr test_fit &
-lane test_muller test_extremes test_surface &
+lane test_muller test_extremes test_surface test_run &
 wait
 check mft_run_smooth 0 "$build/mft" run examples/paper/smooth.ini -q -o "$out/smooth"
 check mft_run_rough 0 "$build/mft" run examples/paper/sigma5.ini -q -o "$out/rough" \
