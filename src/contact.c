@@ -190,7 +190,7 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
         return NULL;
     }
     if (split != NULL && !(split->parts >= 1 && split->part < split->parts &&
-                           split->sum_blocks != NULL)) {
+                           (split->sum_blocks != NULL || split->parts == 1))) {
         mft__error_set(err, MFT_ERR_INVALID, "contact: part %zu of %zu (or no block sum)",
                        split->part, split->parts);
         return NULL;

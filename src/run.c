@@ -402,6 +402,8 @@ struct mft_study {
     mft_scenario sc;
     mft_run_options opts;
     double tolerance; /* the Muller tolerance in effect */
+    size_t block_asperities; /* in effect */
+    size_t asperities;       /* of realization 0 */
     unloading_spec specs[UNLOADINGS_MAX];
     size_t n_specs, n_loads, n_units;
     unsigned n_real;
@@ -454,11 +456,14 @@ static void unit_file_path(const mft_study *st, size_t unit, char *out, size_t s
 }
 
 /* The fingerprint: what the units' results depend on, as JSON (the scenario in SI without its
- * source path, the version, the tolerance, the bytes of a surface file). */
-static char *fingerprint_json(const mft_scenario *sc, double tolerance, mft_error *err) {
+ * source path, the version, the tolerance and summation blocks, the bytes of a surface
+ * file). */
+static char *fingerprint_json(const mft_scenario *sc, double tolerance, size_t block_asperities,
+                              mft_error *err) {
     cJSON *f = cJSON_CreateObject();
     cJSON_AddStringToObject(f, "mft_version", mft_version());
     cJSON_AddNumberToObject(f, "muller_tolerance", tolerance);
+    cJSON_AddNumberToObject(f, "block_asperities", (double)block_asperities);
     cJSON *s = scenario_json(sc);
     cJSON_DeleteItemFromObjectCaseSensitive(s, "source");
     cJSON_AddItemToObject(f, "scenario", s);
@@ -498,6 +503,8 @@ mft_study *mft_study_create(const mft_scenario *sc, const mft_run_options *optio
     st->opts = options ? *options : (mft_run_options){0};
     st->tolerance = st->opts.muller_tolerance > 0.0 ? st->opts.muller_tolerance
                                                      : MFT_MULLER_DEFAULT_TOLERANCE;
+    st->block_asperities = st->opts.block_asperities > 0 ? st->opts.block_asperities
+                                                         : MFT_CONTACT_BLOCK_ASPERITIES;
     st->n_specs = unloading_specs(sc, st->specs);
     st->n_loads = sc->protocol.max_load_count;
     st->n_real = sc->surface.realizations;
@@ -528,9 +535,11 @@ mft_study *mft_study_create(const mft_scenario *sc, const mft_run_options *optio
         /* the first surface is built before any folder is made: a bad surface leaves nothing */
         mft_surface *surface = build_surface(sc, 0, err);
         if (surface == NULL) status = err ? err->status : MFT_ERR_INVALID;
+        st->asperities = surface ? mft_surface_count(surface) : 0;
         mft_surface_free(surface);
     }
-    if (status == MFT_OK && (st->fingerprint = fingerprint_json(sc, st->tolerance, err)) == NULL)
+    if (status == MFT_OK && (st->fingerprint = fingerprint_json(sc, st->tolerance,
+                                                                st->block_asperities, err)) == NULL)
         status = err ? err->status : MFT_ERR_NOMEM;
     if (status != MFT_OK) {
         mft_study_free(st);
@@ -550,6 +559,7 @@ void mft_study_free(mft_study *st) {
 }
 
 size_t mft_study_unit_count(const mft_study *st) { return st ? st->n_units : 0; }
+size_t mft_study_asperities(const mft_study *st) { return st ? st->asperities : 0; }
 size_t mft_study_unit_cycles(const mft_study *st) { return st ? st->n_specs : 0; }
 int mft_study_unit_done(const mft_study *st, size_t unit) {
     return st && st->opened && unit < st->n_units && st->done[unit];
@@ -633,7 +643,7 @@ static mft_status check_blob(const mft_study *st, const unsigned char *b, size_t
                    "%s: written on a machine of another byte order", what);
     MFT__RETURN_IF(take_u64(&r) != st->fingerprint_hash, err, MFT_ERR_INVALID,
                    "%s: a unit of another study (its fingerprint differs: another scenario, "
-                   "--set, --tolerance or mft version)", what);
+                   "--set, --tolerance, --block-asperities or mft version)", what);
     const uint64_t u = take_u64(&r), cycles = take_u64(&r), flags = take_u64(&r);
     MFT__RETURN_IF(u >= st->n_units || cycles != st->n_specs ||
                        (flags & UNIT_CURVES) != (st->n_real > 1 ? UNIT_CURVES : 0) ||
@@ -719,14 +729,11 @@ typedef struct {
     size_t done;
 } cycle_report;
 
-/* One unit (realization k, load i): its surface, the loading, the probe, every unloading.
- * HOOK (issue 8, the asperity-block split): a unit of a very large pattern (>= 1e6
- * asperities) could be shared by several ranks, each loading and unloading a block of the
- * asperities and the curve sums reduced in a fixed order. It needs mft_contact to expose
- * per-block partial sums (src/contact.c) and is not implemented: a unit is computed by one
- * process, with its OpenMP threads. */
-mft_status mft_study_compute_unit(const mft_study *st, size_t unit, mft_progress_fn cycle_done,
-                                  void *user, void **blob, size_t *size, mft_error *err) {
+/* One unit (realization k, load i): its surface, the loading, the probe, every unloading; by
+ * this process alone (parts NULL) or as one part of a split cycle. */
+static mft_status compute_unit(const mft_study *st, size_t unit, const mft_contact_split *parts,
+                               mft_progress_fn cycle_done, void *user, void **blob, size_t *size,
+                               mft_error *err) {
     MFT__RETURN_IF(st == NULL || blob == NULL || size == NULL, err, MFT_ERR_INVALID,
                    "run: NULL argument");
     *blob = NULL;
@@ -754,8 +761,10 @@ mft_status mft_study_compute_unit(const mft_study *st, size_t unit, mft_progress
         if ((status = mft__surface_csv_text(surface, &surface_csv, name, err)) != MFT_OK)
             goto done;
     }
-    contact = mft_contact_create(surface, &sc->material, sc->indenter_radius_m,
-                                 sc->output.curve_points, err);
+    mft_contact_split part = parts ? *parts : (mft_contact_split){0, 1, 0, NULL, NULL};
+    part.block_asperities = st->block_asperities;
+    contact = mft_contact_create_split(surface, &sc->material, sc->indenter_radius_m,
+                                       sc->output.curve_points, &part, err);
     if (contact == NULL) {
         status = err ? err->status : MFT_ERR_INVALID;
         goto done;
@@ -848,6 +857,19 @@ done:
     *blob = b.data;
     *size = b.length;
     return MFT_OK;
+}
+
+mft_status mft_study_compute_unit(const mft_study *st, size_t unit, mft_progress_fn cycle_done,
+                                  void *user, void **blob, size_t *size, mft_error *err) {
+    return compute_unit(st, unit, NULL, cycle_done, user, blob, size, err);
+}
+
+mft_status mft_study_compute_unit_split(const mft_study *st, size_t unit,
+                                        const mft_contact_split *split,
+                                        mft_progress_fn cycle_done, void *user, void **blob,
+                                        size_t *size, mft_error *err) {
+    MFT__RETURN_IF(split == NULL, err, MFT_ERR_INVALID, "run: NULL split");
+    return compute_unit(st, unit, split, cycle_done, user, blob, size, err);
 }
 
 /* ---- the work folder --------------------------------------------------------------------- */
@@ -1015,7 +1037,7 @@ mft_status mft_study_open(mft_study *st, const char *out_dir, mft_error *err) {
                 return mft__error_set(err, MFT_ERR_INVALID,
                                       "output: %s holds the units of another study (%s differs "
                                       "from its fingerprint.json): resume with the same "
-                                      "scenario, --set options and --tolerance, or run without "
+                                      "scenario, --set, --tolerance and --block-asperities, or run without "
                                       "--resume and with --force to discard them",
                                       st->work_dir, where[0] ? where : "the text");
             }

@@ -245,12 +245,49 @@ static void test_damaged_unit_file_is_recomputed(void **state) {
     free(sc);
 }
 
+/* A unit computed as the one part of a split (no block sum: it adds its blocks itself) is the
+ * same blob as the unit computed alone; another block size is another study (its blobs are
+ * refused), as its results differ in the last bits. */
+static void test_split_unit_and_block_size(void **state) {
+    (void)state;
+    mft_scenario *sc = scenario(NULL);
+    mft_error err = {0};
+    const mft_run_options small_blocks = {.block_asperities = 16};
+    mft_study *st = mft_study_create(sc, NULL, &err), *other = mft_study_create(sc, &small_blocks, &err);
+    assert_non_null(st);
+    assert_non_null(other);
+    assert_true(mft_study_asperities(st) > 16);
+    void *alone = NULL, *part = NULL, *blocks = NULL;
+    size_t n_alone = 0, n_part = 0, n_blocks = 0;
+    const mft_contact_split one = {0, 1, 0, NULL, NULL};
+    assert_int_equal(mft_study_compute_unit(st, 2, NULL, NULL, &alone, &n_alone, &err), MFT_OK);
+    assert_int_equal(mft_study_compute_unit_split(st, 2, &one, NULL, NULL, &part, &n_part, &err),
+                     MFT_OK);
+    assert_int_equal(n_alone, n_part);
+    assert_memory_equal(alone, part, n_alone);
+    assert_int_equal(mft_study_compute_unit_split(st, 2, NULL, NULL, NULL, &blocks, &n_blocks, &err),
+                     MFT_ERR_INVALID);
+    char dir[512];
+    path_of(dir, sizeof dir, "blocks");
+    assert_int_equal(mft_study_open(st, dir, &err), MFT_OK);
+    assert_int_equal(mft_study_compute_unit(other, 2, NULL, NULL, &blocks, &n_blocks, &err), MFT_OK);
+    assert_int_equal(mft_study_store_unit(st, blocks, n_blocks, NULL, &err), MFT_ERR_INVALID);
+    support_check_contains(err.message, "another study");
+    free(alone);
+    free(part);
+    free(blocks);
+    mft_study_free(st);
+    mft_study_free(other);
+    free(sc);
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_units_in_any_order_equal_the_serial_run),
         cmocka_unit_test(test_blobs_of_another_study_or_damaged_are_refused),
         cmocka_unit_test(test_resume_computes_only_the_rest),
         cmocka_unit_test(test_damaged_unit_file_is_recomputed),
+        cmocka_unit_test(test_split_unit_and_block_size),
     };
     return cmocka_run_group_tests(tests, support_tmp_setup, support_tmp_teardown);
 }

@@ -44,8 +44,9 @@ extern "C" {
 typedef struct mft_contact mft_contact;
 
 /* Asperities per summation block (see above). A surface of up to this many asperities is one
- * block: its totals are plain sums in index order. */
-#define MFT_CONTACT_BLOCK_ASPERITIES 65536
+ * block: its totals are plain sums in index order. 4096 gives 245 blocks to share out for 10⁶
+ * asperities, and keeps the per-block vectors (4 doubles per curve sample) small. */
+#define MFT_CONTACT_BLOCK_ASPERITIES 4096
 
 /* How a cycle is split into parts. Part `part` of `parts` owns the blocks
  * [part·B/parts, (part+1)·B/parts) of the B = ⌈N / block_asperities⌉ blocks of an N-asperity
@@ -105,7 +106,8 @@ typedef struct {
 mft_contact *mft_contact_create(const mft_surface *surface, const mft_material *material,
                                 double lens_radius_m, size_t curve_points, mft_error *err);
 /* The same for one part of a split cycle (split->parts >= 1, split->part < split->parts,
- * sum_blocks non-NULL). Every part passes the same surface and arguments and makes the same
+ * sum_blocks non-NULL when parts > 1; one part without it sums its blocks itself, which is the
+ * unsplit cycle with blocks of split->block_asperities). Every part passes the same surface and arguments and makes the same
  * sequence of calls; results, curves and errors are the same on every part (a failing Muller
  * path is reported in full by the part that owns it, by position on the others). */
 mft_contact *mft_contact_create_split(const mft_surface *surface, const mft_material *material,

@@ -21,6 +21,7 @@
 
 #include <stddef.h>
 
+#include "mft/contact.h"
 #include "mft/scenario.h"
 #include "mft/status.h"
 
@@ -42,6 +43,10 @@ typedef struct {
     mft_progress_fn progress;  /* may be NULL */
     void *progress_user;
     int resume;                /* keep the finished units of out_dir.resume, compute the rest */
+    size_t block_asperities;   /* asperities per summation block of a cycle (mft/contact.h);
+                                * 0: MFT_CONTACT_BLOCK_ASPERITIES. Results depend on it in the
+                                * last bits only; a cycle split over parts equals the unsplit
+                                * one with the same value */
 } mft_run_options;
 
 /* Number of cycles the scenario asks for: realizations × max_loads × unloadings. */
@@ -97,6 +102,20 @@ size_t mft_study_unit_cycles(const mft_study *study);
 mft_status mft_study_compute_unit(const mft_study *study, size_t unit,
                                   mft_progress_fn cycle_done, void *user, void **blob,
                                   size_t *size, mft_error *err);
+
+/* The same unit computed jointly by the parts of a split (mft/contact.h: e.g. every MPI rank,
+ * in lockstep, each with its share of the asperity blocks). split->block_asperities is
+ * ignored: the study's options.block_asperities is used. Every part must make the same call;
+ * every part gets the same blob, byte for byte, which equals mft_study_compute_unit's, and
+ * cycle_done is called on every part at the same points (a driver may agree there on
+ * stopping). */
+mft_status mft_study_compute_unit_split(const mft_study *study, size_t unit,
+                                        const mft_contact_split *split,
+                                        mft_progress_fn cycle_done, void *user, void **blob,
+                                        size_t *size, mft_error *err);
+
+/* Asperities of realization 0's surface (to decide whether its cycles are worth splitting). */
+size_t mft_study_asperities(const mft_study *study);
 
 /* Prepares writing into out_dir: checks it as mft_run_scenario says (nothing is created when
  * refused), then the work folder out_dir.resume/ (name: out_dir without trailing slashes, plus
