@@ -40,6 +40,8 @@ typedef struct {
     int force;
     int resume;
     double tolerance; /* Muller integration tolerance, 0 = the library's default */
+    size_t block_asperities; /* --block-asperities (0: the library's default) */
+    int split;               /* --split: every cycle shared by all MPI ranks */
 } cli_scenario_args;
 
 /* Parses argv[1..argc) (argv[0] is the command's name); returns EXIT_OK, CLI_HELP after

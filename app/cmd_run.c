@@ -11,7 +11,7 @@
 static void usage(FILE *out) {
     fprintf(out,
             "Usage: mft run SCENARIO [-o DIR] [--set SECTION.KEY=VALUE]... [--force] [--resume]\n"
-            "               [--tolerance TOL] [--quiet]\n"
+            "               [--tolerance TOL] [--block-asperities N] [--split] [--quiet]\n"
             "       mpirun -n N mft run SCENARIO ...   (the cycles shared over N MPI ranks)\n"
             "\n"
             "Runs one loading-unloading cycle for every combination of the scenario's list keys\n"
@@ -33,15 +33,22 @@ static void usage(FILE *out) {
             "  --force             replace the results of an earlier run in DIR, and discard the\n"
             "                      DIR.resume/ of an interrupted one (refused otherwise)\n"
             "  --resume            keep the finished cycles in DIR.resume/ and compute the rest\n"
-            "                      (same scenario, --set and --tolerance, else refused)\n"
+            "                      (same scenario, --set, --tolerance, --block-asperities)\n"
             "  --tolerance TOL     relative tolerance of the Muller integrations (default\n"
             "                      1e-11; 1e-13 is the benchmarks' reference mode)\n"
+            "  --block-asperities N  asperities per summation block of a cycle (default 4096);\n"
+            "                      results depend on it in the last bits only\n"
+            "  --split             under mpirun: every cycle shared by all ranks, each with its\n"
+            "                      blocks of asperities (automatic from 10^6 asperities)\n"
             "  -q, --quiet         no progress on standard error\n"
             "  -h, --help          show this help\n"
             "\n"
             "Under mpirun (or srun) every rank runs its units with its OpenMP threads\n"
             "(OMP_NUM_THREADS); rank 0 also hands them out, keeps them and writes DIR, the same\n"
-            "files, byte for byte, as one process would. See docs/cluster.md.\n"
+            "files, byte for byte, as one process would. A pattern of 10^6 asperities or more\n"
+            "(or --split) is split instead: all ranks compute each cycle together, each its own\n"
+            "blocks of asperities, the sums added in block order: again the serial result, byte\n"
+            "for byte. See docs/cluster.md.\n"
             "\n"
             "Values may carry units (\"25 mN\", \"0.83 MPa\", \"105 um\", \"2 um/s\"); a bare\n"
             "number is SI. See docs/cli.md for every key.\n");
@@ -122,7 +129,8 @@ int cli_run_serial(const cli_scenario_args *args, const char *out_dir) {
                                   .force = args->force,
                                   .resume = args->resume,
                                   .progress = cli_progress_report,
-                                  .progress_user = &ps};
+                                  .progress_user = &ps,
+                                  .block_asperities = args->block_asperities};
     const mft_status st = mft_run_scenario(sc, out_dir, &opts, &err);
     free(sc);
     if (st != MFT_OK) {

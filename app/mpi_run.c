@@ -428,6 +428,149 @@ static void run_worker(const mft_study *study, const mft_scenario *sc) {
     MPI_CHECK(MPI_Send(&code, 1, MPI_INT32_T, 0, TAG_BYE, MPI_COMM_WORLD));
 }
 
+/* ---- a pattern too large for one rank: each cycle split over all ranks ---- */
+
+/* From this many asperities (in realization 0) a study's cycles are split over the ranks
+ * instead of shared out whole: one such cycle is too large for one rank. */
+#define SPLIT_ASPERITIES 1000000
+
+typedef struct {
+    int rank, ranks;
+    int *counts, *displs; /* per rank, in doubles */
+    double *gathered;
+    size_t capacity;
+    cli_progress *progress; /* rank 0 */
+    size_t base, total;     /* cycles done before the current unit; in all */
+} split_state;
+
+/* mft_contact_split's block sum over MPI. Ranks own increasing ranges of blocks, so the
+ * vectors gathered in rank order are in block order; every rank adds them in that order, from
+ * 0.0: the same bits on every rank, and the same as one process summing its blocks. */
+static void mpi_sum_blocks(const double *vectors, size_t count, size_t width, double *out,
+                           void *user) {
+    split_state *s = user;
+    if (count * width > (size_t)INT_MAX) {
+        cli_error("run: rank %d: a block sum of %zu values is too large for one MPI message",
+                  s->rank, count * width);
+        MPI_Abort(MPI_COMM_WORLD, EXIT_FAILURE_RUN);
+    }
+    const int mine = (int)(count * width);
+    MPI_CHECK(MPI_Allgather(&mine, 1, MPI_INT, s->counts, 1, MPI_INT, MPI_COMM_WORLD));
+    size_t total = 0;
+    for (int r = 0; r < s->ranks; ++r) {
+        if (total > (size_t)INT_MAX - (size_t)s->counts[r]) {
+            cli_error("run: a block sum too large for one MPI message");
+            MPI_Abort(MPI_COMM_WORLD, EXIT_FAILURE_RUN);
+        }
+        s->displs[r] = (int)total;
+        total += (size_t)s->counts[r];
+    }
+    if (total > s->capacity) {
+        double *grown = realloc(s->gathered, total * sizeof(double));
+        if (grown == NULL) {
+            cli_error("run: rank %d: out of memory for a block sum", s->rank);
+            MPI_Abort(MPI_COMM_WORLD, EXIT_FAILURE_RUN);
+        }
+        s->gathered = grown;
+        s->capacity = total;
+    }
+    MPI_CHECK(MPI_Allgatherv(vectors, mine, MPI_DOUBLE, s->gathered, s->counts, s->displs,
+                             MPI_DOUBLE, MPI_COMM_WORLD));
+    for (size_t k = 0; k < width; ++k) out[k] = 0.0;
+    for (size_t v = 0; v < total / width; ++v)
+        for (size_t k = 0; k < width; ++k) out[k] += s->gathered[v * width + k];
+}
+
+/* After each cycle, on every rank at once: all stop if a signal reached any of them. */
+static int split_cycle_done(size_t done, size_t total, void *user) {
+    (void)total;
+    split_state *s = user;
+    int stop = cli_interrupted(), any = 0;
+    MPI_CHECK(MPI_Allreduce(&stop, &any, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD));
+    if (s->rank == 0) cli_progress_report(s->base + done, s->total, s->progress);
+    return any;
+}
+
+/* Every rank computes every unit not done, together; rank 0 stores the blobs (the same on
+ * every rank) and assembles DIR. The exit status is rank 0's. */
+static int run_split(mft_study *study, const mft_scenario *sc, int rank, int ranks, size_t block,
+                     const char *out_dir, int quiet) {
+    const size_t n_units = mft_study_unit_count(study), cycles = mft_study_unit_cycles(study);
+    split_state s = {.rank = rank, .ranks = ranks};
+    s.counts = calloc((size_t)ranks, sizeof(int));
+    s.displs = calloc((size_t)ranks, sizeof(int));
+    unsigned char *todo = malloc(n_units ? n_units : 1);
+    if (!s.counts || !s.displs || !todo || n_units > (size_t)INT_MAX) {
+        cli_error("run: rank %d: out of memory", rank);
+        MPI_Abort(MPI_COMM_WORLD, EXIT_FAILURE_RUN);
+    }
+    for (size_t u = 0; rank == 0 && u < n_units; ++u) todo[u] = !mft_study_unit_done(study, u);
+    MPI_CHECK(MPI_Bcast(todo, (int)n_units, MPI_UNSIGNED_CHAR, 0, MPI_COMM_WORLD));
+    cli_progress progress;
+    cli_progress_init(&progress, quiet);
+    s.progress = &progress;
+    s.total = n_units * cycles;
+    for (size_t u = 0; u < n_units; ++u) s.base += todo[u] ? 0 : cycles;
+    if (rank == 0) {
+        if (!quiet)
+            fprintf(stderr, "mft: each cycle split over %d ranks (%zu asperities, blocks of %zu)\n",
+                    ranks, mft_study_asperities(study), block);
+        cli_progress_report(s.base, s.total, &progress);
+    }
+    mft_error failure = {0};
+    for (size_t u = 0; u < n_units && failure.status == MFT_OK; ++u) {
+        if (!todo[u]) continue;
+        const mft_contact_split split = {(size_t)rank, (size_t)ranks, 0, mpi_sum_blocks, &s};
+        void *blob = NULL;
+        size_t size = 0;
+        mft_error err = {0};
+        mft_status st = mft_study_compute_unit_split(study, u, &split, split_cycle_done, &s,
+                                                     &blob, &size, &err);
+        /* the ranks compute the same thing, so they fail together; the first one's says why */
+        int mine = st == MFT_OK ? ranks : rank, first = ranks;
+        MPI_CHECK(MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD));
+        if (first < ranks) {
+            if (rank == first) {
+                char name[64], where[96] = "";
+                unit_name(sc, u, name, sizeof name);
+                if (first != 0) snprintf(where, sizeof where, "rank %d: ", first);
+                failure.status = st;
+                if (st == MFT_ERR_INTERRUPTED)
+                    snprintf(failure.message, sizeof failure.message,
+                             "run: interrupted by a signal after %zu of %zu cycles", s.base,
+                             s.total);
+                else
+                    snprintf(failure.message, sizeof failure.message, "run: %sunit %s: %.900s",
+                             where, name, err.message);
+            }
+            MPI_CHECK(MPI_Bcast(&failure, (int)sizeof failure, MPI_BYTE, first, MPI_COMM_WORLD));
+        } else {
+            if (rank == 0 && mft_study_store_unit(study, blob, size, NULL, &err) != MFT_OK)
+                failure = err;
+            s.base += cycles;
+        }
+        free(blob);
+        MPI_CHECK(MPI_Bcast(&failure.status, (int)sizeof failure.status, MPI_BYTE, 0,
+                            MPI_COMM_WORLD));
+    }
+    int rc = EXIT_FAILURE_RUN;
+    if (rank == 0) {
+        mft_error err = failure;
+        if (err.status == MFT_OK && mft_study_assemble(study, &err) == MFT_OK) {
+            if (!quiet) fprintf(stderr, "mft: results in %s/summary.json\n", out_dir);
+            rc = EXIT_OK;
+        } else {
+            mft_study_explain_failure(study, &err);
+            cli_error("%s", err.message);
+        }
+    }
+    free(todo);
+    free(s.counts);
+    free(s.displs);
+    free(s.gathered);
+    return rc;
+}
+
 /* ---- every rank ---- */
 
 /* The rank with the smallest `ok` decides for all: 1 when every rank is ready. */
@@ -471,7 +614,8 @@ int cli_run_mpi(const cli_scenario_args *args, const char *out_dir) {
     MPI_CHECK(MPI_Bcast(sc, (int)sizeof *sc, MPI_BYTE, 0, MPI_COMM_WORLD));
     const mft_run_options opts = {.muller_tolerance = args->tolerance,
                                   .force = args->force,
-                                  .resume = args->resume};
+                                  .resume = args->resume,
+                                  .block_asperities = args->block_asperities};
     study = mft_study_create(sc, &opts, &err);
     if (study == NULL) { /* the surface file, say, is not readable on that rank's node */
         if (rank == 0)
@@ -486,7 +630,12 @@ int cli_run_mpi(const cli_scenario_args *args, const char *out_dir) {
     }
     MPI_CHECK(MPI_Bcast(&ok, 1, MPI_INT, 0, MPI_COMM_WORLD));
     if (!ok) goto done;
-    if (rank == 0)
+    if (args->split || mft_study_asperities(study) >= SPLIT_ASPERITIES)
+        rc = run_split(study, sc, rank, ranks,
+                       args->block_asperities ? args->block_asperities
+                                              : MFT_CONTACT_BLOCK_ASPERITIES,
+                       out_dir, args->quiet);
+    else if (rank == 0)
         rc = run_root(study, sc, ranks, out_dir, args->quiet);
     else
         run_worker(study, sc);

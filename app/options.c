@@ -47,6 +47,16 @@ int cli_parse_scenario_args(int argc, char **argv, const char *command, cli_scen
                 cli_error("%s: --tolerance needs a number in [1e-14, 1e-3]", command);
                 return EXIT_USAGE;
             }
+        } else if (strcmp(a, "--block-asperities") == 0 && out->allow_force) {
+            unsigned v = 0;
+            if (++i >= argc || cli_parse_unsigned(argv[i], &v) != 0 || v == 0) {
+                cli_error("%s: --block-asperities needs a positive integer (asperities per "
+                          "summation block)", command);
+                return EXIT_USAGE;
+            }
+            out->block_asperities = v;
+        } else if (strcmp(a, "--split") == 0 && out->allow_force) {
+            out->split = 1;
         } else if (strcmp(a, "--realization") == 0 && out->allow_realization) {
             if (++i >= argc || cli_parse_unsigned(argv[i], &out->realization) != 0) {
                 cli_error("%s: --realization needs a non-negative integer", command);

@@ -3,7 +3,8 @@
 # files of the serial run, byte for byte, with 2 ranks and with 3 on 2 cores; after a rank is
 # killed (kill -9) or the ranks get SIGTERM the finished units are kept and --resume (under mpirun
 # or alone) completes the run without computing them again; a unit that fails on a rank fails
-# the whole run at once with a message naming the rank, the unit and the cause.
+# the whole run at once with a message naming the rank, the unit and the cause; and the same
+# with each cycle split over the ranks by blocks of asperities (--split).
 # The ranks are found as mpirun's children (pgrep -P), and signalled by their pids.
 source "$(dirname "$0")/run_lib.sh"
 # CI runs as root, which mpirun refuses unless told; containers often forbid the ptrace-based
@@ -87,4 +88,44 @@ mpi -n 2 "$MFT" run "${L[@]}" -q -o "$tmp/f" --resume --set surface.seed=3 2>"$t
 check "--resume on a changed scenario under mpirun: refused" [ $? -eq 1 ]
 check "--resume on a changed scenario under mpirun: names the key" contains "$tmp/f2.err" \
     "scenario.surface.seed differs"
+
+# each cycle split over the ranks by blocks of asperities (automatic from 10^6 asperities;
+# --split here, with blocks of 64 so that ~500 caps make 8 blocks and every rank owns some):
+# the serial run with the same blocks, byte for byte
+P=(examples/paper/sigma5.ini --set surface.side=5mm --set surface.realizations=3
+   --set "protocol.max_load=20 mN, 25 mN" --block-asperities 64)
+"$MFT" run "${P[@]}" -q -o "$tmp/p_serial" || { echo "the serial run failed"; exit 1; }
+mpi -n 2 "$MFT" run "${P[@]}" --split -o "$tmp/p2" 2>"$tmp/p2.err"
+check "split over 2 ranks: exit 0" [ $? -eq 0 ]
+check "split over 2 ranks: says so" contains "$tmp/p2.err" \
+    "each cycle split over 2 ranks (500 asperities, blocks of 64)"
+check "split over 2 ranks: the serial run's files" same_tree "$tmp/p_serial" "$tmp/p2"
+mpi -n 3 "$MFT" run "${P[@]}" --split -q -o "$tmp/p3"
+check "split over 3 ranks on 2 cores: the serial run's files" same_tree "$tmp/p_serial" "$tmp/p3"
+# a failing unit fails every rank together, with one message
+mpi -n 2 "$MFT" run "${L[@]}" --split -q -o "$tmp/pf" 2>"$tmp/pf.err"
+rc=$?
+check "split, failing unit: non-zero exit (not a hang)" [ $rc -ne 0 ] && [ $rc -ne 124 ]
+check "split, failing unit: names the unit and cause" \
+    contains "$tmp/pf.err" "mft: run: unit r3_F0: surface: lattice caps overlap"
+check "split, failing unit: one message" [ "$(grep -c 'lattice caps overlap' "$tmp/pf.err")" -eq 1 ]
+check "split, failing unit: no output folder" [ ! -e "$tmp/pf" ]
+check "split, failing unit: finished units kept" [ "$(units_in "$tmp/pf.resume")" -eq 3 ]
+# SIGTERM to every rank mid-run; --resume (alone, same blocks) completes it
+PB=(examples/paper/sigma5.ini --set surface.side=5mm --set surface.realizations=40
+    --block-asperities 64)
+"$MFT" run "${PB[@]}" -q -o "$tmp/pb_serial" || { echo "the serial run failed"; exit 1; }
+mpi_bg 2 "$MFT" run "${PB[@]}" --split -q -o "$tmp/pt" 2>"$tmp/pt.err"
+check "split, SIGTERM: units are kept while it runs" wait_units "$tmp/pt.resume" 3 $pid
+kill -TERM $(pgrep -P $pid)
+wait_bounded $pid
+rc=$?
+check "split, SIGTERM: mpirun fails (not a hang)" [ $rc -ne 0 ] && [ $rc -ne 124 ]
+check "split, SIGTERM: no output folder" [ ! -e "$tmp/pt" ]
+check "split, SIGTERM: rank 0 says so" contains "$tmp/pt.err" "run: interrupted by a signal after"
+inodes "$tmp/pt.resume" >"$tmp/pt.inodes"
+"$MFT" run "${PB[@]}" -q -o "$tmp/pt" --resume
+check "split, SIGTERM, --resume alone: the serial run's files" same_tree "$tmp/pb_serial" "$tmp/pt"
+check "split, SIGTERM, --resume alone: finished units not computed again" \
+    same_inodes "$tmp/pt.inodes" "$tmp/pt"
 finish

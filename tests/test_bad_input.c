@@ -118,6 +118,8 @@ static const bad_case CASES[] = {
     {"--set with the wrong dimension", NULL, NULL, NULL, NULL, SC " --set indenter.radius='3 N'", 1, {"--set indenter.radius=3 N", "not a length"}},
     {"unknown option", NULL, NULL, NULL, NULL, SC " --frobnicate", 2, {"--frobnicate"}},
     {"-o without a folder", NULL, NULL, NULL, NULL, "run '%S' -o", 2, {"-o needs"}},
+    {"zero asperities per block", NULL, NULL, NULL, NULL, SC " --block-asperities 0", 2, {"--block-asperities needs a positive integer"}},
+    {"a block size that is not a number", NULL, NULL, NULL, NULL, SC " --block-asperities 6.5e4", 2, {"--block-asperities needs"}},
     {"two scenarios", NULL, NULL, NULL, NULL, "run '%S' '%S' -o '%T/out'", 2, {"unexpected argument"}},
     {"no command", NULL, NULL, NULL, NULL, "frob", 2, {"unknown command 'frob'"}},
     {"surface: realization out of range", NULL, NULL, NULL, NULL, "surface '%S' -o '%T/out/s.csv' --realization 9", 2, {"--realization 9"}},
