@@ -61,10 +61,15 @@ int cli_interrupted(void);
 typedef struct {
     int quiet, started;
     size_t base; /* cycles done before this process started */
+    size_t done, total; /* as last reported */
     struct timespec start, last;
 } cli_progress;
 void cli_progress_init(cli_progress *p, int quiet);
 int cli_progress_report(size_t done, size_t total, void *user);
+/* Within a long viscoelastic cycle (an mft_progress_fn for mft_run_options.path_progress, on
+ * the same state): at most two lines a second, "mft: cycle 3 of 40: Muller paths 45 % (433000
+ * of 971359 contacts)"; non-zero once a SIGINT or SIGTERM came, which stops the cycle. */
+int cli_progress_paths(size_t done, size_t total, void *user);
 
 /* mft run in this process alone: loads the scenario, runs, says where the results are; the
  * exit status. */

@@ -68,6 +68,8 @@ void cli_progress_init(cli_progress *p, int quiet) {
 int cli_progress_report(size_t done, size_t total, void *user) {
     cli_progress *ps = user;
     if (cli_interrupted()) return 1; /* stop: nothing of the output folder is changed */
+    ps->done = done;
+    ps->total = total;
     if (!ps->started) {
         ps->started = 1;
         ps->base = done;
@@ -86,6 +88,19 @@ int cli_progress_report(size_t done, size_t total, void *user) {
     const double left = rate > 0.0 ? (double)(total - done) / rate : 0.0;
     fprintf(stderr, "mft: %zu/%zu cycles, %.3g cycles/s, %.1f s elapsed, ~%.1f s left\n", done,
             total, rate, elapsed, left);
+    return 0;
+}
+
+int cli_progress_paths(size_t done, size_t total, void *user) {
+    cli_progress *ps = user;
+    if (cli_interrupted()) return 1;
+    if (ps->quiet || done >= total || ps->total == 0) return 0;
+    struct timespec now;
+    clock_gettime(CLOCK_MONOTONIC, &now);
+    if (seconds_between(ps->last, now) < 0.5) return 0;
+    ps->last = now;
+    fprintf(stderr, "mft: cycle %zu of %zu: Muller paths %.0f %% (%zu of %zu contacts)\n",
+            ps->done + 1, ps->total, 100.0 * (double)done / (double)total, done, total);
     return 0;
 }
 
@@ -130,6 +145,8 @@ int cli_run_serial(const cli_scenario_args *args, const char *out_dir) {
                                   .resume = args->resume,
                                   .progress = cli_progress_report,
                                   .progress_user = &ps,
+                                  .path_progress = cli_progress_paths,
+                                  .path_progress_user = &ps,
                                   .block_asperities = args->block_asperities};
     const mft_status st = mft_run_scenario(sc, out_dir, &opts, &err);
     free(sc);

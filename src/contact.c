@@ -97,6 +97,9 @@ struct mft_contact {
     double *path_work_bar; /* per contact, summed in index order afterwards */
     size_t *path_steps;
 
+    mft_contact_progress_fn progress;
+    void *progress_user;
+
     curve_buffer load_curve, unload_curve;
     double *sample_m;        /* work arrays: sample abscissae ... */
     totals *sample_totals;   /* ... and the totals there */
@@ -879,6 +882,10 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
         }
         mft_status failed_status = MFT_OK;
         const long lo = (long)own_lo, hi = (long)own_hi;
+        /* progress: paths done (all threads count), reported by thread 0 about every 1 % */
+        const size_t n_paths = own_hi - own_lo, report_every = n_paths / 100 + 1;
+        size_t paths_done = 0, next_report = report_every;
+        int stop = 0;
 #pragma omp parallel for schedule(dynamic, 4)
         for (long li = lo; li < hi; ++li) {
             const size_t i = (size_t)li;
@@ -887,6 +894,10 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
 #else
             const int t = 0;
 #endif
+            int stopping;
+#pragma omp atomic read
+            stopping = stop;
+            if (stopping) continue;
             const double K = mft_muller_K(&c->material, c->radius_m[i], beta);
             const double d_bar = (delta_max - c->gap_m[i]) / c->delta0_m[i];
             mft_status st = mft_muller_path_solve(c->solvers[t], c->material.gent_schultz_n, K,
@@ -907,7 +918,25 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
             c->release_m[i] = c->gap_m[i] + s->delta_bar_detach * c->delta0_m[i];
             c->path_work_bar[i] = s->work_bar;
             c->path_steps[i] = s->steps;
+            if (c->progress != NULL) {
+                size_t done_now;
+#pragma omp atomic capture
+                done_now = ++paths_done;
+                if (t == 0 && done_now >= next_report && done_now < n_paths) {
+                    next_report = done_now + report_every;
+                    if (c->progress(done_now, n_paths, c->progress_user) != 0) {
+#pragma omp atomic write
+                        stop = 1;
+                    }
+                }
+            }
         }
+        if (stop)
+            return mft__error_set(err, MFT_ERR_INTERRUPTED,
+                                  "contact: unloading interrupted after %zu of %zu paths",
+                                  paths_done, n_paths);
+        if (c->progress != NULL && failed_status == MFT_OK)
+            (void)c->progress(n_paths, n_paths, c->progress_user); /* the end: no stop then */
         /* every part learns of the first failure, by block: (index + 1)·16 − status */
         for (size_t lb = 0; lb < mine; ++lb) {
             size_t b_lo, b_hi;
@@ -1030,6 +1059,12 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
     cb->count = w;
     *out = r;
     return MFT_OK;
+}
+
+void mft_contact_set_progress(mft_contact *c, mft_contact_progress_fn fn, void *user) {
+    if (c == NULL) return;
+    c->progress = fn;
+    c->progress_user = user;
 }
 
 static mft_curve curve_view(const curve_buffer *cb) {

@@ -509,6 +509,60 @@ static void test_bad_calls(void **state) {
     mft_contact_free(NULL);
 }
 
+/* ---- progress and interruption of a long unloading ---- */
+
+typedef struct {
+    size_t calls, last_done, total, stop_at;
+    int increasing;
+} progress_log;
+
+static int log_progress(size_t done, size_t total, void *user) {
+    progress_log *p = user;
+    if (p->calls > 0 && done <= p->last_done) p->increasing = 0;
+    ++p->calls;
+    p->last_done = done;
+    p->total = total;
+    return p->stop_at > 0 && done >= p->stop_at;
+}
+
+/* The viscoelastic unloading reports its paths (increasing, about every 1 %, the last call at
+ * the total); a non-zero return stops it with MFT_ERR_INTERRUPTED, and the loaded state stays:
+ * the next unloading gives the uninterrupted result. */
+static void test_unloading_progress_and_stop(void **state) {
+    (void)state;
+    mft_surface *s = paper_random(6e-3, 5);
+    mft_error err = {0};
+    const double beta = mft_beta_from_velocity(&PAPER, 2e-6, V_FACTOR);
+    mft_contact *c = mft_contact_create(s, &PAPER, R_LENS, 300, &err);
+    mft_loading_result L;
+    assert_int_equal(mft_contact_load(c, F_MAX, &L, &err), MFT_OK);
+    mft_unloading_result ref, U;
+    assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &ref, &err),
+                     MFT_OK);
+    progress_log log = {.increasing = 1};
+    mft_contact_set_progress(c, log_progress, &log);
+    assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &U, &err),
+                     MFT_OK);
+    assert_true(log.increasing);
+    assert_int_equal(log.total, L.contacts_at_max);
+    assert_int_equal(log.last_done, log.total);
+    assert_true(log.calls >= 50 && log.calls <= 102);
+    assert_true(U.pull_off_N == ref.pull_off_N && U.hysteresis_J == ref.hysteresis_J);
+    /* stop at a third */
+    log = (progress_log){.increasing = 1, .stop_at = L.contacts_at_max / 3};
+    assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &U, &err),
+                     MFT_ERR_INTERRUPTED);
+    support_check_contains(err.message, "interrupted after");
+    assert_true(log.last_done < log.total);
+    assert_int_equal(mft_contact_unloading_curve(c).count, 0);
+    mft_contact_set_progress(c, NULL, NULL);
+    assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &U, &err),
+                     MFT_OK);
+    assert_true(U.pull_off_N == ref.pull_off_N && U.hysteresis_J == ref.hysteresis_J);
+    mft_contact_free(c);
+    mft_surface_free(s);
+}
+
 /* ---- a cycle split into parts ---- */
 
 /* In-process stand-in for MPI: the parts are threads that meet at a barrier in every block
@@ -680,6 +734,7 @@ int main(void) {
         cmocka_unit_test(test_elastic_pull_off_without_release_samples),
         cmocka_unit_test(test_first_crossing_of_max_load),
         cmocka_unit_test(test_bad_calls),
+        cmocka_unit_test(test_unloading_progress_and_stop),
         cmocka_unit_test(test_split_cycle_equals_unsplit),
         cmocka_unit_test(test_split_bad_arguments),
     };

@@ -134,6 +134,14 @@ mft_status mft_contact_unload(mft_contact *contact, unsigned mode, double beta, 
 mft_curve mft_contact_loading_curve(const mft_contact *contact);
 mft_curve mft_contact_unloading_curve(const mft_contact *contact);
 
+/* Progress of a viscoelastic unloading, the long part of a large cycle: called with the
+ * contacts whose Muller paths are done and their number (this part's, on a split cycle), from
+ * one thread, about every 1 % and at the end; a non-zero return stops the unloading, which then
+ * fails with MFT_ERR_INTERRUPTED (the loaded state stays: unload again or load anew). fn NULL:
+ * none. On a split cycle every part would have to stop together: give it no progress. */
+typedef int (*mft_contact_progress_fn)(size_t done, size_t total, void *user);
+void mft_contact_set_progress(mft_contact *contact, mft_contact_progress_fn fn, void *user);
+
 /* Total load [N] on the last unloading branch at approach delta_m (0 when no contact is left).
  * Lets a caller check the curve or the pull-off at points of its choice. */
 double mft_contact_unloading_load_N(const mft_contact *contact, double delta_m);

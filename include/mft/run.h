@@ -43,6 +43,13 @@ typedef struct {
     mft_progress_fn progress;  /* may be NULL */
     void *progress_user;
     int resume;                /* keep the finished units of out_dir.resume, compute the rest */
+    mft_progress_fn path_progress; /* may be NULL: called during each viscoelastic unloading
+                                * with the contacts whose Muller paths are done and their
+                                * number (mft_contact_set_progress); non-zero stops the run as
+                                * progress does. Not used for the parts of a split cycle; with
+                                * mft_study_compute_unit on several threads it is called from
+                                * each of them */
+    void *path_progress_user;
     size_t block_asperities;   /* asperities per summation block of a cycle (mft/contact.h);
                                 * 0: MFT_CONTACT_BLOCK_ASPERITIES. Results depend on it in the
                                 * last bits only; a cycle split over parts equals the unsplit
