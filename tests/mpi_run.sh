@@ -55,22 +55,34 @@ check "killed rank, --resume: counts what was done" contains "$tmp/k.err" \
 check "killed rank, --resume: the serial run's files" same_tree "$tmp/big" "$tmp/k"
 check "killed rank, --resume: finished units not computed again" same_inodes "$tmp/k.inodes" "$tmp/k"
 
-# SIGTERM to every rank, as Slurm sends it at a time limit (mpirun passes a SIGTERM of its
-# own on only after about a second, by which time this run could be over)
-mpi_bg 2 "$MFT" run "${B[@]}" -q -o "$tmp/t" 2>"$tmp/t.err"
-check "SIGTERM: units are kept while it runs" wait_units "$tmp/t.resume" 3 $pid
-kill -TERM $(pgrep -P $pid)
-wait_bounded $pid
-rc=$?
-check "SIGTERM: mpirun fails (not a hang)" [ $rc -ne 0 ] && [ $rc -ne 124 ]
-check "SIGTERM: no output folder" [ ! -e "$tmp/t" ]
-check "SIGTERM: rank 0 says so" contains "$tmp/t.err" "run: interrupted by a signal after"
-check "SIGTERM: says where the cycles are" contains "$tmp/t.err" "finished cycles are kept in $tmp/t.resume"
-inodes "$tmp/t.resume" >"$tmp/t.inodes"
-"$MFT" run "${B[@]}" -q -o "$tmp/t" --resume
-check "SIGTERM, --resume alone (no mpirun): exit 0" [ $? -eq 0 ]
-check "SIGTERM, --resume alone: the serial run's files" same_tree "$tmp/big" "$tmp/t"
-check "SIGTERM, --resume alone: finished units not computed again" same_inodes "$tmp/t.inodes" "$tmp/t"
+# sigterm_then_resume WHAT SERIAL_DIR OUT_DIR [MPI_OPTIONS...] -- ARGS...: SIGTERM to every rank
+# of `mpirun -n 2 mft run ARGS... MPI_OPTIONS...` once 3 units are kept, as Slurm sends it at a
+# time limit (mpirun passes a SIGTERM of its own on only after about a second, by which time
+# the run could be over); then `mft run ARGS... --resume` alone (no mpirun) must complete it
+# into the serial run's files without computing the kept units again.
+sigterm_then_resume() {
+    local what=$1 serial=$2 out=$3; shift 3
+    local extra=()
+    while [ "$1" != "--" ]; do extra+=("$1"); shift; done
+    shift
+    mpi_bg 2 "$MFT" run "$@" "${extra[@]}" -q -o "$out" 2>"$out.err"
+    check "${what:+$what }SIGTERM: units are kept while it runs" wait_units "$out.resume" 3 $pid
+    kill -TERM $(pgrep -P $pid)
+    wait_bounded $pid
+    local rc=$?
+    check "${what:+$what }SIGTERM: mpirun fails (not a hang)" [ $rc -ne 0 ] && [ $rc -ne 124 ]
+    check "${what:+$what }SIGTERM: no output folder" [ ! -e "$out" ]
+    check "${what:+$what }SIGTERM: rank 0 says so" contains "$out.err" "run: interrupted by a signal after"
+    check "${what:+$what }SIGTERM: says where the cycles are" contains "$out.err" \
+        "finished cycles are kept in $out.resume"
+    inodes "$out.resume" >"$out.inodes"
+    "$MFT" run "$@" -q -o "$out" --resume
+    check "${what:+$what }SIGTERM, --resume alone (no mpirun): exit 0" [ $? -eq 0 ]
+    check "${what:+$what }SIGTERM, --resume alone: the serial run's files" same_tree "$serial" "$out"
+    check "${what:+$what }SIGTERM, --resume alone: finished units not computed again" \
+        same_inodes "$out.inodes" "$out"
+}
+sigterm_then_resume "" "$tmp/big" "$tmp/t" -- "${B[@]}"
 
 # realization 3 of this lattice has overlapping caps (a real failure; realizations 0-2 are fine)
 L=(examples/paper/sigma0.ini --set surface.density=2.8e7 --set surface.height_sigma=8um
@@ -115,17 +127,5 @@ check "split, failing unit: finished units kept" [ "$(units_in "$tmp/pf.resume")
 PB=(examples/paper/sigma5.ini --set surface.side=5mm --set surface.realizations=40
     --block-asperities 64)
 "$MFT" run "${PB[@]}" -q -o "$tmp/pb_serial" || { echo "the serial run failed"; exit 1; }
-mpi_bg 2 "$MFT" run "${PB[@]}" --split -q -o "$tmp/pt" 2>"$tmp/pt.err"
-check "split, SIGTERM: units are kept while it runs" wait_units "$tmp/pt.resume" 3 $pid
-kill -TERM $(pgrep -P $pid)
-wait_bounded $pid
-rc=$?
-check "split, SIGTERM: mpirun fails (not a hang)" [ $rc -ne 0 ] && [ $rc -ne 124 ]
-check "split, SIGTERM: no output folder" [ ! -e "$tmp/pt" ]
-check "split, SIGTERM: rank 0 says so" contains "$tmp/pt.err" "run: interrupted by a signal after"
-inodes "$tmp/pt.resume" >"$tmp/pt.inodes"
-"$MFT" run "${PB[@]}" -q -o "$tmp/pt" --resume
-check "split, SIGTERM, --resume alone: the serial run's files" same_tree "$tmp/pb_serial" "$tmp/pt"
-check "split, SIGTERM, --resume alone: finished units not computed again" \
-    same_inodes "$tmp/pt.inodes" "$tmp/pt"
+sigterm_then_resume "split," "$tmp/pb_serial" "$tmp/pt" --split -- "${PB[@]}"
 finish
