@@ -99,10 +99,20 @@ struct mft_muller_path {
  * for the implicit stepper's trial points: with max(g, 0) the kink at g = 0 (for n = 1 a jump
  * of K in ∂q/∂ā) sits a distance O(1/K) from the stiff slow manifold and corrupts the step
  * error estimates. */
+static double rate_q_value(const rate_params *p, double a, double d) {
+    const double t = 3.0 * a * a - d;
+    if (!(a > 0.0) || !(t > 0.0)) return 0.0; /* compressive crack tip: on no unloading path */
+    const double g = (t * t - 4.0 * a) / (9.0 * a);
+    const double magnitude = p->K * rate_power(p, fabs(g), 0);
+    return g >= 0.0 ? magnitude : -magnitude;
+}
+
+/* The same with the partial derivatives (the Jacobian, the dense output's second derivatives);
+ * the right-hand side needs only the value. */
 static void rate_q(const rate_params *p, double a, double d, double *q, double *q_a, double *q_d) {
     const double t = 3.0 * a * a - d;
-    if (!(a > 0.0) || !(t > 0.0)) { /* compressive crack tip: not on any unloading path */
-        *q = 0.0;
+    *q = rate_q_value(p, a, d);
+    if (!(a > 0.0) || !(t > 0.0)) {
         *q_a = 0.0;
         *q_d = 0.0;
         return;
@@ -110,22 +120,28 @@ static void rate_q(const rate_params *p, double a, double d, double *q, double *
     const double D = t * t - 4.0 * a;
     const double g = D / (9.0 * a), abs_g = fabs(g);
     const double dq_dg = p->K * p->inv_n * rate_power(p, abs_g, 1); /* finite for n <= 1 */
-    const double magnitude = p->K * rate_power(p, abs_g, 0);
-    *q = g >= 0.0 ? magnitude : -magnitude;
     const double g_a = (12.0 * a * t - 4.0) / (9.0 * a) - g / a;
     const double g_d = -2.0 * t / (9.0 * a);
     *q_a = dq_dg * g_a;
     *q_d = dq_dg * g_d;
 }
 
-/* p = dδ̄/dā and its partial derivatives (phase A formula); returns 0 where D <= 0. */
-static int rate_p(const rate_params *p, double a, double d, double *pv, double *p_a, double *p_d) {
+/* p = dδ̄/dā (phase A formula) into *pv; returns 0 where D <= 0. */
+static int rate_p_value(const rate_params *p, double a, double d, double *pv) {
     const double t = 3.0 * a * a - d;
     const double D = t * t - 4.0 * a;
     if (!(D > 0.0) || !(t > 0.0) || a < 0.0) return 0;
+    *pv = rate_power(p, 9.0 * a / D, 0) / p->K;
+    return 1;
+}
+
+/* The same with its partial derivatives. */
+static int rate_p(const rate_params *p, double a, double d, double *pv, double *p_a, double *p_d) {
+    if (!rate_p_value(p, a, d, pv)) return 0;
+    const double t = 3.0 * a * a - d;
+    const double D = t * t - 4.0 * a;
     const double D_a = 12.0 * a * t - 4.0;
     const double D_d = -2.0 * t;
-    *pv = rate_power(p, 9.0 * a / D, 0) / p->K;
     /* p/ā = (1/K)(9/D)^(1/n) ā^(1/n − 1): finite at ā = 0 */
     const double p_over_a = rate_power(p, 9.0 / D, 0) * rate_power(p, a, 1) / p->K;
     *p_a = p->inv_n * (p_over_a - *pv * D_a / D);
@@ -136,10 +152,8 @@ static int rate_p(const rate_params *p, double a, double d, double *pv, double *
 /* Phase D: t = −δ̄, y = (ā, W). */
 static int rhs_d(double t, const double y[], double f[], void *vp) {
     const rate_params *p = vp;
-    double q, q_a, q_d;
     if (!(y[0] > 0.0)) return GSL_FAILURE; /* stage left the domain: GSL retries shorter */
-    rate_q(p, y[0], -t, &q, &q_a, &q_d);
-    f[0] = -q;
+    f[0] = -rate_q_value(p, y[0], -t);
     f[1] = mft_jkr_load_bar(y[0], -t);
     return GSL_SUCCESS;
 }
@@ -164,8 +178,8 @@ static int jac_d(double t, const double y[], double *J, double dfdt[], void *vp)
 static int rhs_a(double t, const double y[], double f[], void *vp) {
     const rate_params *p = vp;
     const double a = fmax(-t, 0.0);
-    double pv, p_a, p_d;
-    if (!rate_p(p, a, y[0], &pv, &p_a, &p_d)) return GSL_FAILURE;
+    double pv;
+    if (!rate_p_value(p, a, y[0], &pv)) return GSL_FAILURE;
     f[0] = -pv;
     f[1] = mft_jkr_load_bar(a, y[0]) * pv;
     return GSL_SUCCESS;
