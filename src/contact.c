@@ -882,7 +882,7 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
         }
         mft_status failed_status = MFT_OK;
         const long lo = (long)own_lo, hi = (long)own_hi;
-        /* progress: paths done (all threads count), reported by thread 0 about every 1 % */
+        /* progress: paths done (all threads count), reported about every 1 % */
         const size_t n_paths = own_hi - own_lo, report_every = n_paths / 100 + 1;
         size_t paths_done = 0, next_report = report_every;
         int stop = 0;
@@ -919,14 +919,25 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
             c->path_work_bar[i] = s->work_bar;
             c->path_steps[i] = s->steps;
             if (c->progress != NULL) {
-                size_t done_now;
+                size_t done_now, due;
 #pragma omp atomic capture
                 done_now = ++paths_done;
-                if (t == 0 && done_now >= next_report && done_now < n_paths) {
-                    next_report = done_now + report_every;
-                    if (c->progress(done_now, n_paths, c->progress_user) != 0) {
+#pragma omp atomic read
+                due = next_report;
+                if (done_now >= due && done_now < n_paths) {
+                    /* whichever thread crosses the mark reports, one at a time */
+#pragma omp critical(mft_contact_progress)
+                    {
+#pragma omp atomic read
+                        due = next_report;
+                        if (done_now >= due) {
 #pragma omp atomic write
-                        stop = 1;
+                            next_report = done_now + report_every;
+                            if (c->progress(done_now, n_paths, c->progress_user) != 0) {
+#pragma omp atomic write
+                                stop = 1;
+                            }
+                        }
                     }
                 }
             }

@@ -136,7 +136,7 @@ mft_curve mft_contact_unloading_curve(const mft_contact *contact);
 
 /* Progress of a viscoelastic unloading, the long part of a large cycle: called with the
  * contacts whose Muller paths are done and their number (this part's, on a split cycle), from
- * one thread, about every 1 % and at the end; a non-zero return stops the unloading, which then
+ * one thread at a time (any of the cycle's threads), about every 1 % and at the end; a non-zero return stops the unloading, which then
  * fails with MFT_ERR_INTERRUPTED (the loaded state stays: unload again or load anew). fn NULL:
  * none. On a split cycle every part would have to stop together: give it no progress. */
 typedef int (*mft_contact_progress_fn)(size_t done, size_t total, void *user);
