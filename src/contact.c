@@ -34,10 +34,10 @@
 /* The pull-off's location is refined to this fraction of its bracket (two sample spacings),
  * or to this fraction of |Δ| (GSL's Brent resolves no less than √ε·|Δ|). */
 #define PULL_OFF_X_TOLERANCE 1e-6
+#define PULL_OFF_X_RELATIVE 1e-7
 /* Elastic pull-off without release samples: points per zoom level, and the most releases a
  * bracket may hold before each of them is evaluated. */
 #define PULL_OFF_ZOOM 32
-#define PULL_OFF_X_RELATIVE 1e-7
 
 enum branch { BRANCH_LOADING, BRANCH_ELASTIC, BRANCH_VISCOELASTIC };
 
