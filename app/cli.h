@@ -18,9 +18,10 @@ int cmd_plot(int argc, char **argv);
 int cmd_paper(int argc, char **argv);
 int cmd_fit(int argc, char **argv);
 
-/* Renders written figure scripts with gnuplot, one line per figure on stderr unless quiet;
- * EXIT_OK or EXIT_FAILURE_RUN after printing why (gnuplot missing or failing). */
-int cli_render(const mft_plot_scripts *scripts, int quiet);
+/* Renders the written figure scripts of n_sets sets with gnuplot, all at once (one gnuplot per
+ * core), one line per figure on stderr unless quiet; EXIT_OK or EXIT_FAILURE_RUN after printing
+ * why (gnuplot missing or failing). */
+int cli_render_all(const mft_plot_scripts *sets, size_t n_sets, int quiet);
 
 /* Prints "mft: <message>" to standard error. */
 void cli_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));

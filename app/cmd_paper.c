@@ -91,31 +91,37 @@ int cmd_paper(int argc, char **argv) {
     clock_gettime(CLOCK_MONOTONIC, &t0);
     mft_error err = {0};
     int rc = EXIT_OK;
+    /* every run first, then all the figures at once: one gnuplot per core for the lot */
+    mft_plot_scripts *scripts = calloc(n_runs + 1, sizeof *scripts);
+    if (scripts == NULL) {
+        free(sc);
+        cli_error("out of memory");
+        return EXIT_FAILURE_RUN;
+    }
     for (size_t r = 0; r < n_runs && rc == EXIT_OK; ++r) {
         char path[4200], dir[4200];
         snprintf(path, sizeof path, "%s/%s.ini", scenarios, runs[r].name);
         snprintf(dir, sizeof dir, "%s/%s", out_dir, runs[r].name);
         paper_progress pp = {quiet, runs[r].name, r, n_runs};
         const mft_run_options opts = {.force = force, .progress = report, .progress_user = &pp};
-        mft_plot_scripts scripts = {0};
         if (mft_scenario_load(path, NULL, 0, sc, &err) != MFT_OK ||
             mft_run_scenario(sc, dir, &opts, &err) != MFT_OK ||
-            mft_plot_run_folder(dir, &scripts, &err) != MFT_OK) {
+            mft_plot_run_folder(dir, &scripts[r], &err) != MFT_OK) {
             cli_error("%s", err.message);
             rc = EXIT_FAILURE_RUN;
-        } else {
-            rc = cli_render(&scripts, 1);
         }
     }
     free(sc);
-    if (rc != EXIT_OK) return rc;
-    mft_plot_scripts scripts = {0};
-    if (mft_paper_figures(out_dir, &scripts, &err) != MFT_OK ||
-        mft_paper_report(out_dir, &err) != MFT_OK) {
+    if (rc == EXIT_OK && (mft_paper_figures(out_dir, &scripts[n_runs], &err) != MFT_OK ||
+                          mft_paper_report(out_dir, &err) != MFT_OK)) {
         cli_error("%s", err.message);
-        return EXIT_FAILURE_RUN;
+        rc = EXIT_FAILURE_RUN;
     }
-    rc = cli_render(&scripts, 1);
+    if (rc == EXIT_OK) {
+        if (!quiet) fprintf(stderr, "mft: paper: drawing the figures\n");
+        rc = cli_render_all(scripts, n_runs + 1, 1);
+    }
+    free(scripts);
     clock_gettime(CLOCK_MONOTONIC, &t1);
     if (rc == EXIT_OK && !quiet)
         fprintf(stderr, "mft: paper done in %.1f s: %s/report.md and the figures\n",

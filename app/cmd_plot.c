@@ -1,5 +1,6 @@
 /* app/cmd_plot.c: `mft plot DIR...` — the figures of run folders (gnuplot). */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
@@ -26,25 +27,35 @@ static void usage(FILE *out) {
             "  -h, --help       show this help\n");
 }
 
-int cli_render(const mft_plot_scripts *scripts, int quiet) {
-    const char *paths[MFT_PLOT_MAX_SCRIPTS];
-    for (size_t k = 0; k < scripts->count; ++k) paths[k] = scripts->path[k];
+int cli_render_all(const mft_plot_scripts *sets, size_t n_sets, int quiet) {
+    size_t count = 0;
+    for (size_t s = 0; s < n_sets; ++s) count += sets[s].count;
+    const char **paths = malloc((count ? count : 1) * sizeof *paths);
+    if (paths == NULL) {
+        cli_error("plot: out of memory");
+        return EXIT_FAILURE_RUN;
+    }
+    count = 0;
+    for (size_t s = 0; s < n_sets; ++s)
+        for (size_t k = 0; k < sets[s].count; ++k) paths[count++] = sets[s].path[k];
     const long cores = sysconf(_SC_NPROCESSORS_ONLN);
     char why[2048];
     size_t failed = 0;
-    const int rc = cli_gnuplot_run_all(paths, scripts->count, cores > 0 ? (size_t)cores : 1,
-                                       &failed, why, sizeof why);
+    const int rc = cli_gnuplot_run_all(paths, count, cores > 0 ? (size_t)cores : 1, &failed,
+                                       why, sizeof why);
     if (rc != 0) {
         if (rc < 0)
             cli_error("plot: %s", why);
         else
-            cli_error("plot: %s: %s", failed < scripts->count ? paths[failed] : "gnuplot", why);
+            cli_error("plot: %s: %s", failed < count ? paths[failed] : "gnuplot", why);
+        free(paths);
         return EXIT_FAILURE_RUN;
     }
-    for (size_t k = 0; !quiet && k < scripts->count; ++k) {
+    for (size_t k = 0; !quiet && k < count; ++k) {
         const size_t len = strlen(paths[k]);
         fprintf(stderr, "mft: %.*s.png and .pdf\n", (int)(len - 3), paths[k]);
     }
+    free(paths);
     return EXIT_OK;
 }
 
@@ -77,7 +88,7 @@ int cmd_plot(int argc, char **argv) {
             return EXIT_FAILURE_RUN;
         }
         if (scripts_only) continue;
-        const int rc = cli_render(&scripts, 0);
+        const int rc = cli_render_all(&scripts, 1, 0);
         if (rc != EXIT_OK) return rc;
     }
     return EXIT_OK;

@@ -1,4 +1,6 @@
 /* app/gnuplot.c: start gnuplot on a script, without a shell, and report its errors. */
+/* realpath is XSI in glibc headers */
+#define _XOPEN_SOURCE 700
 #include "gnuplot.h"
 
 #include <errno.h>
@@ -35,14 +37,17 @@ int cli_gnuplot_available(void) {
     return 0;
 }
 
-/* A started gnuplot: its process and the temporary file that collects its output. */
+/* A started gnuplot: its process, the temporary file that collects its output, and the
+ * scripts it runs (one after the other, `reset` between them). */
 typedef struct {
     pid_t pid;
     int log_fd;
-    const char *script;
+    const char *const *scripts;
+    size_t count;
 } gnuplot_job;
 
-static int gnuplot_start(const char *script_path, gnuplot_job *job, char *why, size_t why_size) {
+static int gnuplot_start(const char *const *scripts, size_t count, gnuplot_job *job, char *why,
+                         size_t why_size) {
     char log_path[] = "/tmp/mft_gnuplot_XXXXXX";
     const int log_fd = mkstemp(log_path);
     if (log_fd < 0) {
@@ -55,16 +60,44 @@ static int gnuplot_start(const char *script_path, gnuplot_job *job, char *why, s
     posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
     posix_spawn_file_actions_adddup2(&fa, log_fd, 1);
     posix_spawn_file_actions_adddup2(&fa, log_fd, 2);
-    char *const argv[] = {"gnuplot", (char *)script_path, NULL};
-    const int rc = posix_spawnp(&job->pid, "gnuplot", &fa, NULL, argv, environ);
+    /* gnuplot A.gp -e reset B.gp -e reset C.gp: each script sets its own terminal, output and
+     * folder (cd), so the paths are made absolute; reset clears the rest between figures */
+    char **argv = malloc((3 * count + 2) * sizeof *argv);
+    char **absolute = calloc(count, sizeof *absolute);
+    int rc = argv == NULL || absolute == NULL ? ENOMEM : 0;
+    size_t argc = 0;
+    if (rc == 0) argv[argc++] = "gnuplot";
+    for (size_t k = 0; rc == 0 && k < count; ++k) {
+        absolute[k] = realpath(scripts[k], NULL);
+        if (absolute[k] == NULL) {
+            rc = errno;
+            snprintf(why, why_size, "%s: %s", scripts[k], strerror(rc));
+            break;
+        }
+        if (k > 0) {
+            argv[argc++] = "-e";
+            argv[argc++] = "reset";
+        }
+        argv[argc++] = absolute[k];
+    }
+    if (rc == 0) {
+        argv[argc] = NULL;
+        rc = posix_spawnp(&job->pid, "gnuplot", &fa, NULL, argv, environ);
+        if (rc != 0) snprintf(why, why_size, "cannot start gnuplot: %s", strerror(rc));
+    } else if (rc == ENOMEM) {
+        snprintf(why, why_size, "out of memory");
+    }
+    for (size_t k = 0; absolute != NULL && k < count; ++k) free(absolute[k]);
+    free(absolute);
+    free(argv);
     posix_spawn_file_actions_destroy(&fa);
     if (rc != 0) {
         close(log_fd);
-        snprintf(why, why_size, "cannot start gnuplot: %s", strerror(rc));
         return 1;
     }
     job->log_fd = log_fd;
-    job->script = script_path;
+    job->scripts = scripts;
+    job->count = count;
     return 0;
 }
 
@@ -76,10 +109,26 @@ static int gnuplot_finish(const gnuplot_job *job, int status, char *why, size_t 
         result = 1;
         const ssize_t n = pread(job->log_fd, why, why_size ? why_size - 1 : 0, 0);
         if (why_size) why[n > 0 ? n : 0] = '\0';
-        if (n <= 0) snprintf(why, why_size, "gnuplot failed on %s", job->script);
+        if (n <= 0) snprintf(why, why_size, "gnuplot failed on %s", job->scripts[0]);
     }
     close(job->log_fd);
     return result;
+}
+
+/* Runs count scripts in one gnuplot and waits: 0 on success, else 1 with its output in why. */
+static int gnuplot_run_batch(const char *const *scripts, size_t count, char *why,
+                             size_t why_size) {
+    gnuplot_job job;
+    if (gnuplot_start(scripts, count, &job, why, why_size) != 0) return 1;
+    int status = 0;
+    while (waitpid(job.pid, &status, 0) < 0) {
+        if (errno != EINTR) {
+            snprintf(why, why_size, "waiting for gnuplot: %s", strerror(errno));
+            close(job.log_fd);
+            return 1;
+        }
+    }
+    return gnuplot_finish(&job, status, why, why_size);
 }
 
 int cli_gnuplot_run(const char *script_path, char *why, size_t why_size) {
@@ -96,23 +145,30 @@ int cli_gnuplot_run_all(const char *const *scripts, size_t count, size_t jobs, s
         snprintf(why, why_size, "%s", GNUPLOT_MISSING);
         return -1;
     }
+    if (count == 0) return 0;
+    /* one gnuplot per core, each on a contiguous share of the scripts: a gnuplot's start-up
+     * (cairo, fontconfig: about 40 ms) costs more than drawing a simple figure */
     if (jobs < 1) jobs = 1;
     if (jobs > MAX_JOBS) jobs = MAX_JOBS;
+    if (jobs > count) jobs = count;
     gnuplot_job running[MAX_JOBS];
-    size_t n_running = 0, next = 0;
+    size_t n_running = 0;
     int result = 0;
-    while (n_running > 0 || (next < count && result == 0)) {
-        /* keep `jobs` going; after a failure start nothing new, only collect */
-        while (result == 0 && next < count && n_running < jobs) {
-            if (gnuplot_start(scripts[next], &running[n_running], why, why_size) != 0) {
-                *failed = next;
-                result = 1;
-                break;
-            }
-            ++n_running;
-            ++next;
+    for (size_t b = 0; b < jobs; ++b) {
+        const size_t lo = b * count / jobs, hi = (b + 1) * count / jobs;
+        if (gnuplot_start(scripts + lo, hi - lo, &running[n_running], why, why_size) != 0) {
+            *failed = lo;
+            result = 1;
+            break;
         }
-        if (n_running == 0) break;
+        ++n_running;
+    }
+    /* wait for every batch; a failed one is run again a script at a time, to name the first
+     * script that fails with its own message */
+    const char *const *failed_batch = NULL;
+    size_t failed_count = 0;
+    char batch_why[2048] = "";
+    while (n_running > 0) {
         int status = 0;
         const pid_t pid = waitpid(-1, &status, 0);
         if (pid < 0) {
@@ -124,15 +180,26 @@ int cli_gnuplot_run_all(const char *const *scripts, size_t count, size_t jobs, s
             if (running[k].pid != pid) continue;
             char job_why[2048];
             if (gnuplot_finish(&running[k], status, job_why, sizeof job_why) != 0 &&
-                result == 0) {
-                result = 1;
-                for (size_t q = 0; q < count; ++q)
-                    if (scripts[q] == running[k].script) *failed = q;
-                snprintf(why, why_size, "%s", job_why);
+                (failed_batch == NULL || running[k].scripts < failed_batch)) {
+                failed_batch = running[k].scripts;
+                failed_count = running[k].count;
+                snprintf(batch_why, sizeof batch_why, "%s", job_why);
             }
             running[k] = running[--n_running];
             break;
         }
     }
-    return result;
+    if (result != 0 || failed_batch == NULL) return result;
+    for (size_t k = 0; k < failed_count; ++k) {
+        char job_why[2048];
+        if (gnuplot_run_batch(failed_batch + k, 1, job_why, sizeof job_why) != 0) {
+            *failed = (size_t)(failed_batch - scripts) + k;
+            snprintf(why, why_size, "%s", job_why);
+            return 1;
+        }
+    }
+    /* every script succeeds alone: report the batch's own failure */
+    *failed = (size_t)(failed_batch - scripts);
+    snprintf(why, why_size, "%s", batch_why);
+    return 1;
 }

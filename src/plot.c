@@ -3,7 +3,10 @@
  * The scripts read the run's own CSV files (the curves folder) directly, so a figure can be redrawn
  * or restyled by hand; the only tables written here are the statistics against a varying
  * parameter (stats_*.dat). Styles follow the paper's figures: loading black dashed (FT),
- * viscoelastic unloading solid, one colour per rate or load (MFT), elastic unloading dotted. */
+ * viscoelastic unloading solid, one colour per rate or load (MFT), elastic unloading dotted.
+ * `set datafile nofpe_trap`: gnuplot otherwise installs a SIGFPE handler around every `using`
+ * expression of every data row (two system calls each), which was half of its drawing time;
+ * the expressions here are floating-point only, which raises no signal. */
 /* realpath is XSI in glibc headers */
 #define _XOPEN_SOURCE 700
 #include <errno.h>
@@ -44,6 +47,7 @@ mft_status mft_plot_script(const char *folder, const char *name, const char *bod
                       "cd '%s'\n"
                       "set encoding utf8\n"
                       "set datafile separator \",\"\n"
+                      "set datafile nofpe_trap\n"
                       "set grid lc rgb \"#dddddd\"\n"
                       "set border lw 1.2\n"
                       "set key samplen 2.5\n",

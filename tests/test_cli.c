@@ -300,8 +300,8 @@ static void test_plot(void **state) {
     snprintf(path, sizeof path, "%s/gnuplot", fake);
     FILE *f = fopen(path, "w");
     assert_non_null(f);
-    fprintf(f, "#!/bin/sh\ncase \"$1\" in *f_delta.gp) echo \"fake failure\" >&2; exit 1;; "
-               "esac\nexec /usr/bin/gnuplot \"$@\"\n");
+    fprintf(f, "#!/bin/sh\nfor a in \"$@\"; do case \"$a\" in *f_delta.gp) "
+               "echo \"fake failure\" >&2; exit 1;; esac; done\nexec /usr/bin/gnuplot \"$@\"\n");
     fclose(f);
     chmod(path, 0755);
     snprintf(env, sizeof env, "PATH=%s:/usr/bin:/bin", fake);
