@@ -146,25 +146,43 @@ int cli_gnuplot_run_all(const char *const *scripts, size_t count, size_t jobs, s
         return -1;
     }
     if (count == 0) return 0;
-    /* one gnuplot per core, each on a contiguous share of the scripts: a gnuplot's start-up
-     * (cairo, fontconfig: about 40 ms) costs more than drawing a simple figure */
+    /* one gnuplot per core, each on every jobs-th script (figures of one kind are listed
+     * together, so dealing them out balances the processes): a gnuplot's start-up (cairo,
+     * fontconfig: about 40 ms) costs more than drawing a simple figure */
     if (jobs < 1) jobs = 1;
     if (jobs > MAX_JOBS) jobs = MAX_JOBS;
     if (jobs > count) jobs = count;
+    const char **dealt = malloc(count * sizeof *dealt);
+    size_t *from = malloc(count * sizeof *from); /* dealt[k] is scripts[from[k]] */
+    if (dealt == NULL || from == NULL) {
+        free(dealt);
+        free(from);
+        snprintf(why, why_size, "out of memory");
+        return 1;
+    }
+    size_t first[MAX_JOBS + 1], n_dealt = 0;
+    for (size_t b = 0; b < jobs; ++b) {
+        first[b] = n_dealt;
+        for (size_t k = b; k < count; k += jobs) {
+            from[n_dealt] = k;
+            dealt[n_dealt++] = scripts[k];
+        }
+    }
+    first[jobs] = n_dealt;
     gnuplot_job running[MAX_JOBS];
     size_t n_running = 0;
     int result = 0;
     for (size_t b = 0; b < jobs; ++b) {
-        const size_t lo = b * count / jobs, hi = (b + 1) * count / jobs;
-        if (gnuplot_start(scripts + lo, hi - lo, &running[n_running], why, why_size) != 0) {
-            *failed = lo;
+        if (gnuplot_start(dealt + first[b], first[b + 1] - first[b], &running[n_running], why,
+                          why_size) != 0) {
+            *failed = from[first[b]];
             result = 1;
             break;
         }
         ++n_running;
     }
-    /* wait for every batch; a failed one is run again a script at a time, to name the first
-     * script that fails with its own message */
+    /* wait for every process; a failed one's scripts are run again one at a time, to name
+     * the first that fails with its own message */
     const char *const *failed_batch = NULL;
     size_t failed_count = 0;
     char batch_why[2048] = "";
@@ -174,7 +192,8 @@ int cli_gnuplot_run_all(const char *const *scripts, size_t count, size_t jobs, s
         if (pid < 0) {
             if (errno == EINTR) continue;
             snprintf(why, why_size, "waiting for gnuplot: %s", strerror(errno));
-            return 1;
+            result = 1;
+            break;
         }
         for (size_t k = 0; k < n_running; ++k) {
             if (running[k].pid != pid) continue;
@@ -189,17 +208,22 @@ int cli_gnuplot_run_all(const char *const *scripts, size_t count, size_t jobs, s
             break;
         }
     }
-    if (result != 0 || failed_batch == NULL) return result;
-    for (size_t k = 0; k < failed_count; ++k) {
-        char job_why[2048];
-        if (gnuplot_run_batch(failed_batch + k, 1, job_why, sizeof job_why) != 0) {
-            *failed = (size_t)(failed_batch - scripts) + k;
-            snprintf(why, why_size, "%s", job_why);
-            return 1;
+    if (result == 0 && failed_batch != NULL) {
+        const size_t at = (size_t)(failed_batch - dealt);
+        result = 1;
+        /* if every script succeeds alone, the process's own failure is reported */
+        *failed = from[at];
+        snprintf(why, why_size, "%s", batch_why);
+        for (size_t k = 0; k < failed_count; ++k) {
+            char job_why[2048];
+            if (gnuplot_run_batch(failed_batch + k, 1, job_why, sizeof job_why) != 0) {
+                *failed = from[at + k];
+                snprintf(why, why_size, "%s", job_why);
+                break;
+            }
         }
     }
-    /* every script succeeds alone: report the batch's own failure */
-    *failed = (size_t)(failed_batch - scripts);
-    snprintf(why, why_size, "%s", batch_why);
-    return 1;
+    free(dealt);
+    free(from);
+    return result;
 }
