@@ -29,6 +29,10 @@
 
 #include <cjson/cJSON.h>
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 #include "internal.h"
 #include "mft/contact.h"
 #include "mft/jkr.h"
@@ -1324,10 +1328,18 @@ void mft_study_explain_failure(const mft_study *st, mft_error *err) {
 
 /* ---- the whole study in this process ----------------------------------------------------- */
 
+/* Units are computed at once, one per thread, when there are several to compute and a unit has
+ * at most this many asperities: a small cycle shared between threads spends its time
+ * synchronising at every sum, while whole units on their own threads need none. The results
+ * are the same bits either way (fixed summation blocks, mft/contact.h). Above it (hundreds of
+ * MB per unit) the threads share each cycle instead. */
+#define UNIT_PARALLEL_ASPERITIES 50000
+
 typedef struct {
     const mft_run_options *opts;
     size_t base, total; /* cycles of the finished units; of the study */
     size_t reported;    /* the last count given to the progress callback */
+    int stop;           /* a callback asked to stop: every unit stops (units at once) */
 } serial_progress;
 
 static int serial_cycle_done(size_t done, size_t total, void *user) {
@@ -1338,6 +1350,92 @@ static int serial_cycle_done(size_t done, size_t total, void *user) {
            sp->opts->progress(sp->base + done, sp->total, sp->opts->progress_user);
 }
 
+/* Units at once: a cycle done anywhere adds one to the study's count, reported under a lock;
+ * once a callback asks to stop, every unit's next call stops it too. */
+static int parallel_cycle_done(size_t done, size_t total, void *user) {
+    (void)done;
+    (void)total;
+    serial_progress *sp = user;
+    int stop;
+#pragma omp critical(mft_run_progress)
+    {
+        sp->reported += 1;
+        if (!sp->stop && sp->opts->progress &&
+            sp->opts->progress(sp->reported, sp->total, sp->opts->progress_user))
+            sp->stop = 1;
+        stop = sp->stop;
+    }
+    return stop;
+}
+
+static int parallel_paths_done(size_t done, size_t total, void *user) {
+    serial_progress *sp = user;
+    int stop;
+#pragma omp critical(mft_run_progress)
+    {
+        if (!sp->stop && sp->opts->path_progress(done, total, sp->opts->path_progress_user))
+            sp->stop = 1;
+        stop = sp->stop;
+    }
+    return stop;
+}
+
+/* Every missing unit of st, several at once: each thread computes whole units (its cycles on
+ * that thread alone) and stores them as they finish. The first failure by unit index is
+ * reported; the units finished by then are kept. */
+static mft_status compute_units_at_once(mft_study *st, serial_progress *sp, mft_error *err) {
+    mft_status failed = MFT_OK;
+    size_t failed_unit = SIZE_MAX;
+    const long n = (long)st->n_units;
+    sp->reported = sp->base;
+    mft_run_options inner = st->opts;
+    if (inner.path_progress != NULL) {
+        inner.path_progress = parallel_paths_done;
+        inner.path_progress_user = sp;
+    }
+    const mft_run_options outer = st->opts;
+    st->opts = inner;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (long unit = 0; unit < n; ++unit) {
+        int stopping;
+#pragma omp atomic read
+        stopping = sp->stop;
+        if (st->done[unit] || stopping) continue;
+#ifdef _OPENMP
+        omp_set_num_threads(1); /* this thread's own cycles: nested regions on it alone */
+#endif
+        mft_error e = {0};
+        void *blob = NULL;
+        size_t size = 0;
+        mft_status status =
+            mft_study_compute_unit(st, (size_t)unit, parallel_cycle_done, sp, &blob, &size, &e);
+        if (status == MFT_OK) {
+#pragma omp critical(mft_run_store)
+            status = mft_study_store_unit(st, blob, size, NULL, &e);
+        }
+        free(blob);
+        if (status != MFT_OK) {
+            /* a real failure stops the other units, which then fail as interrupted: the
+             * failure named is the real one of the lowest unit */
+            const int real = status != MFT_ERR_INTERRUPTED;
+#pragma omp critical(mft_run_failure)
+            if (failed == MFT_OK || (real && failed == MFT_ERR_INTERRUPTED) ||
+                (real == (failed != MFT_ERR_INTERRUPTED) && (size_t)unit < failed_unit)) {
+                failed_unit = (size_t)unit;
+                failed = status;
+                if (err != NULL) *err = e;
+            }
+#pragma omp atomic write
+            sp->stop = 1;
+        }
+    }
+    st->opts = outer;
+    if (failed == MFT_ERR_INTERRUPTED)
+        mft__error_set(err, MFT_ERR_INTERRUPTED, "run: interrupted after %zu of %zu cycles",
+                       sp->reported, sp->total);
+    return failed;
+}
+
 mft_status mft_run_scenario(const mft_scenario *sc, const char *out_dir,
                             const mft_run_options *options, mft_error *err) {
     MFT__RETURN_IF(sc == NULL || out_dir == NULL, err, MFT_ERR_INVALID, "run: NULL argument");
@@ -1345,11 +1443,21 @@ mft_status mft_run_scenario(const mft_scenario *sc, const char *out_dir,
     mft_study *st = mft_study_create(sc, &opts, err);
     if (st == NULL) return err ? err->status : MFT_ERR_INVALID;
     mft_status status = mft_study_open(st, out_dir, err);
-    serial_progress sp = {&opts, mft_study_cycles_done(st), mft_run_cycle_count(sc), 0};
+    serial_progress sp = {&opts, mft_study_cycles_done(st), mft_run_cycle_count(sc), 0, 0};
     if (status == MFT_OK && opts.progress && opts.progress(sp.base, sp.total, opts.progress_user))
         status = mft__error_set(err, MFT_ERR_INTERRUPTED, "run: interrupted after %zu of %zu cycles",
                                 sp.base, sp.total);
-    for (size_t unit = 0; status == MFT_OK && unit < st->n_units; ++unit) {
+    size_t missing = 0;
+    for (size_t unit = 0; status == MFT_OK && unit < st->n_units; ++unit)
+        missing += !st->done[unit];
+#ifdef _OPENMP
+    const int at_once = omp_get_max_threads() > 1 && missing > 1 &&
+                        st->asperities <= UNIT_PARALLEL_ASPERITIES;
+#else
+    const int at_once = 0;
+#endif
+    if (status == MFT_OK && at_once) status = compute_units_at_once(st, &sp, err);
+    for (size_t unit = 0; status == MFT_OK && !at_once && unit < st->n_units; ++unit) {
         if (st->done[unit]) continue;
         void *blob = NULL;
         size_t size = 0;
