@@ -53,10 +53,11 @@ typedef struct {
     size_t N;
 } totals;
 
-/* Nodes of many Muller paths, one array per stored quantity (a, d, da, d2a, dd, d2d). */
+/* Nodes (ā, δ̄) of many Muller paths; their derivatives are recomputed from each path's law
+ * (mft__path_view), so a node costs 16 bytes. */
 typedef struct {
     size_t count, capacity;
-    double *v[6];
+    double *v[2];
 } node_store;
 
 struct mft_contact {
@@ -87,6 +88,7 @@ struct mft_contact {
     /* last unloading */
     int unloaded;
     unsigned mode;
+    double beta, tol; /* of the viscoelastic paths */
     /* viscoelastic paths: one solver and one compact node store per thread; path i has
      * path_count[i] nodes from path_offset[i] in store path_store[i] */
     int threads;
@@ -156,7 +158,7 @@ void mft_contact_free(mft_contact *c) {
     free(c->path_steps);
     for (int t = 0; c->solvers && t < c->threads; ++t) mft_muller_path_free(c->solvers[t]);
     for (int t = 0; c->stores && t < c->threads; ++t)
-        for (int k = 0; k < 6; ++k) free(c->stores[t].v[k]);
+        for (int k = 0; k < 2; ++k) free(c->stores[t].v[k]);
     free(c->solvers);
     free(c->stores);
     curve_release(&c->load_curve);
@@ -367,8 +369,9 @@ static void add_contact(const mft_contact *c, size_t i, double a_bar, double d_b
 static mft__path_view path_of(const mft_contact *c, size_t i) {
     const size_t o = c->path_offset[i];
     double *const *v = c->stores[c->path_store[i]].v;
+    const double K = mft_muller_K(&c->material, c->radius_m[i], c->beta);
     return (mft__path_view){c->path_count[i], c->path_switch[i], v[0] + o, v[1] + o,
-                            v[2] + o,          v[3] + o,          v[4] + o, v[5] + o};
+                            mft__muller_law_make(c->material.gent_schultz_n, K, c->tol)};
 }
 
 /* Sum over asperities [lo, hi) of their contributions at approach Δ on a branch: loading uses
@@ -456,7 +459,7 @@ static void totals_at_samples(const mft_contact *c, enum branch b, const double 
         block_range(c, lb, n, &lo, &hi);
         for (size_t i = lo; i < hi; ++i) {
             double a_prev = 0.0;
-            size_t hint = 0;
+            mft__path_cursor cursor = {0};
             mft__path_view v = {0};
             if (b == BRANCH_VISCOELASTIC) v = path_of(c, i);
             for (size_t j = j0; j < j1; ++j) {
@@ -473,7 +476,7 @@ static void totals_at_samples(const mft_contact *c, enum branch b, const double 
                     d_bar = (x - c->gap_m[i]) / c->delta0_m[i];
                 }
                 if (b == BRANCH_VISCOELASTIC)
-                    a_bar = mft__path_view_a_bar_hint(&v, d_bar, &hint);
+                    a_bar = mft__path_view_a_bar_at(&v, d_bar, &cursor);
                 else
                     a_bar = a_prev > 0.0 ? mft__jkr_a_bar_from_delta_bar_near(d_bar, a_prev)
                                          : mft_jkr_a_bar_from_delta_bar(d_bar);
@@ -703,8 +706,8 @@ mft_status mft_contact_probe(mft_contact *c, double load_N, mft_probe_result *ou
 
 /* ---- unloading ------------------------------------------------------------------------- */
 
-/* Appends a solved path's nodes (with derivatives) to a thread's compact store (amortised
- * growth: the buffers are kept across unloadings). */
+/* Appends a solved path's nodes to a thread's compact store (amortised growth: the buffers are
+ * kept across unloadings). */
 static int store_path(mft_contact *c, int t, size_t i, const mft_muller_path *path) {
     mft__path_view v;
     mft__muller_path_view(path, &v);
@@ -712,15 +715,15 @@ static int store_path(mft_contact *c, int t, size_t i, const mft_muller_path *pa
     if (st->count + v.count > st->capacity) {
         size_t cap = st->capacity ? st->capacity : 4096;
         while (cap < st->count + v.count) cap *= 2;
-        for (int k = 0; k < 6; ++k) {
+        for (int k = 0; k < 2; ++k) {
             double *grown = realloc(st->v[k], cap * sizeof(double));
             if (grown == NULL) return 0;
             st->v[k] = grown;
         }
         st->capacity = cap;
     }
-    const double *src[6] = {v.a, v.d, v.da, v.d2a, v.dd, v.d2d};
-    for (int k = 0; k < 6; ++k) memcpy(st->v[k] + st->count, src[k], v.count * sizeof(double));
+    memcpy(st->v[0] + st->count, v.a, v.count * sizeof(double));
+    memcpy(st->v[1] + st->count, v.d, v.count * sizeof(double));
     c->path_store[i] = t;
     c->path_offset[i] = st->count;
     c->path_count[i] = v.count;
@@ -875,6 +878,8 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
          * slot, and summed in index order afterwards so the result does not depend on the
          * thread count */
         for (int t = 0; t < c->threads; ++t) c->stores[t].count = 0;
+        c->beta = beta; /* the paths' law, for their dense output (path_of) */
+        c->tol = tol;
         size_t own_lo = 0, own_hi = 0, unused, failed_at = SIZE_MAX;
         if (mine > 0) {
             block_range(c, 0, c->active, &own_lo, &unused);

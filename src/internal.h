@@ -40,19 +40,36 @@ void mft__error_clear(mft_error *err);
 /* True for a finite, strictly positive double. */
 int mft__is_positive(double x);
 
-/* Read-only view of a Muller path's nodes (src/muller.c): values and first and second
- * derivatives of ā(δ̄) before switch_index and of δ̄(ā) from it on. Lets a caller keep many
- * paths in one compact store and evaluate them with the same dense output. */
+/* The rate law of one Muller path (src/muller.c): what its nodes' derivatives follow from. */
+typedef struct {
+    double n, inv_n, K;
+    int int_exponent; /* 1/n when it is a small integer (n = 1, 1/2, 1/4, ...), else 0 */
+    double tol;       /* the path's tolerance: it chooses between two derivative formulas */
+} mft__muller_law;
+mft__muller_law mft__muller_law_make(double n, double K, double tol); /* tol 0: the default */
+
+/* Read-only view of a Muller path's nodes (ā, δ̄) and its law: the dense output is a quintic
+ * Hermite interpolant of ā(δ̄) before switch_index and of δ̄(ā) from it on, with the nodes'
+ * first and second derivatives recomputed from the law, bit for bit those of the solve. Lets a
+ * caller keep many paths in a compact store (two doubles a node). */
 typedef struct mft_muller_path mft_muller_path;
 typedef struct {
     size_t count, switch_index;
-    const double *a, *d, *da, *d2a, *dd, *d2d;
+    const double *a, *d;
+    mft__muller_law law;
 } mft__path_view;
 void mft__muller_path_view(const mft_muller_path *path, mft__path_view *view);
-/* ā at δ̄ on the path (quintic Hermite dense output); ā_start above the start, 0 past detachment. */
+/* ā at δ̄ on the path; ā_start above the start, 0 past detachment. */
 double mft__path_view_a_bar(const mft__path_view *path, double delta_bar);
-/* The same with a node index hint, updated: cheap for monotone sequences of δ̄. */
-double mft__path_view_a_bar_hint(const mft__path_view *path, double delta_bar, size_t *hint);
+/* The same with a cursor (zero-initialised, then kept): for monotone sequences of δ̄ it finds
+ * the interval in a step or two and computes each node's derivatives once. */
+typedef struct {
+    size_t k;
+    int valid;
+    double y1[2], y2[2]; /* derivatives at nodes k and k + 1 for interval k's phase */
+} mft__path_cursor;
+double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
+                               mft__path_cursor *cursor);
 
 /* Stable-branch ā for δ̄ >= δ̄_c like mft_jkr_a_bar_from_delta_bar, from a guess (a previous
  * ā of a monotone sequence): two or three Newton steps instead of six or more. */

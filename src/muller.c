@@ -50,10 +50,7 @@
 
 enum phase { PHASE_D = 0, PHASE_A = 1 };
 
-typedef struct {
-    double n, inv_n, K;
-    int int_exponent; /* 1/n when it is a small integer (n = 1, 1/2, 1/4, ...), else 0 */
-} rate_params;
+typedef mft__muller_law rate_params; /* n, 1/n, K, integer exponent, tolerance */
 
 /* x^e for e = 1/n or 1/n − 1: repeated multiplication when 1/n is a small integer (the paper's
  * n = 0.25), else pow — the power is most of the cost of a right-hand side. Same value either
@@ -80,7 +77,6 @@ struct mft_muller_path {
 
     /* GSL work objects, allocated once per path object */
     rate_params params;
-    double tol; /* tolerance of the current solve */
     gsl_odeiv2_system sys[2];
     gsl_odeiv2_step *step; /* the one in use: */
     gsl_odeiv2_step *explicit_step, *implicit_step;
@@ -363,12 +359,12 @@ static g_partials g_derivatives(double a, double d) {
  *   ā' = −g_d/g_a + ā''/q_a,   ā'' = −(g_aa ā'² + 2 g_ad ā' + g_dd)/g_a   (to O(1/q_a)),
  * well conditioned exactly where the direct formula is not. Phase A is the same with the roles
  * of ā and δ̄ exchanged. The switch is where both estimates have equal error, |∂q/∂ā|² tol ≈ 1. */
-static void node_derivatives(const mft_muller_path *path, enum phase ph, double a, double d,
+static void node_derivatives(const rate_params *law, enum phase ph, double a, double d,
                              double *y1, double *y2) {
     if (ph == PHASE_D) {
         double q, q_a, q_d;
-        rate_q(&path->params, a, d, &q, &q_a, &q_d);
-        if (q_a * q_a * path->tol * (1.0 + a) <= 1.0) {
+        rate_q(law, a, d, &q, &q_a, &q_d);
+        if (q_a * q_a * law->tol * (1.0 + a) <= 1.0) {
             *y1 = q;
             *y2 = q_a * q + q_d; /* d²ā/dδ̄² along the path */
             return;
@@ -381,11 +377,11 @@ static void node_derivatives(const mft_muller_path *path, enum phase ph, double 
         return;
     }
     double pv, p_a, p_d;
-    if (!rate_p(&path->params, a, d, &pv, &p_a, &p_d)) {
+    if (!rate_p(law, a, d, &pv, &p_a, &p_d)) {
         *y1 = *y2 = NAN;
         return;
     }
-    if (p_d * p_d * path->tol * (1.0 + fabs(d)) <= 1.0) {
+    if (p_d * p_d * law->tol * (1.0 + fabs(d)) <= 1.0) {
         *y1 = pv;
         *y2 = p_a + p_d * pv; /* d²δ̄/dā² along the path */
         return;
@@ -397,6 +393,21 @@ static void node_derivatives(const mft_muller_path *path, enum phase ph, double 
     *y2 = c;
 }
 
+/* The derivatives of node k for the intervals of phase ph: the switch node's phase A values
+ * follow from its phase D ones (dδ̄/dā = 1/q, d²δ̄/dā² = −q'/q³). The dense output of a stored
+ * path (mft__path_view) recomputes them from its (ā, δ̄) by this same function: the same bits. */
+static void node_phase_derivatives(const rate_params *law, enum phase ph, int switch_node,
+                                   double a, double d, double *y1, double *y2) {
+    if (ph == PHASE_A && switch_node) {
+        double q, q2;
+        node_derivatives(law, PHASE_D, a, d, &q, &q2);
+        *y1 = 1.0 / q;
+        *y2 = -q2 / (q * q * q);
+        return;
+    }
+    node_derivatives(law, ph, a, d, y1, y2);
+}
+
 /* Appends a node with the derivatives of its phase (both at the switch node). */
 static int push_node(mft_muller_path *path, double a, double d, enum phase ph, int both) {
     if (!reserve(path, path->count + 1)) return 0;
@@ -404,16 +415,10 @@ static int push_node(mft_muller_path *path, double a, double d, enum phase ph, i
     path->a[k] = a;
     path->d[k] = d;
     path->da[k] = path->d2a[k] = path->dd[k] = path->d2d[k] = NAN;
-    if (ph == PHASE_D || both) {
-        node_derivatives(path, PHASE_D, a, d, &path->da[k], &path->d2a[k]);
-        if (both) {
-            const double q = path->da[k];
-            path->dd[k] = 1.0 / q;
-            path->d2d[k] = -path->d2a[k] / (q * q * q);
-        }
-    } else {
-        node_derivatives(path, PHASE_A, a, d, &path->dd[k], &path->d2d[k]);
-    }
+    if (ph == PHASE_D || both)
+        node_phase_derivatives(&path->params, PHASE_D, 0, a, d, &path->da[k], &path->d2a[k]);
+    if (ph == PHASE_A || both)
+        node_phase_derivatives(&path->params, PHASE_A, both, a, d, &path->dd[k], &path->d2d[k]);
     return 1;
 }
 
@@ -456,7 +461,7 @@ static void phase_point(enum phase ph, double t, const double y[2], double *a, d
 static mft_status integrate_phase(mft_muller_path *path, enum phase ph, double t, double y[2],
                                   size_t *steps) {
     const double t_end = ph == PHASE_D ? 1e300 : 0.0; /* phase D: the controller limits steps */
-    const double dense_tol = DENSE_FACTOR * path->tol;
+    const double dense_tol = DENSE_FACTOR * path->params.tol;
     double h = ph == PHASE_D ? 1e-3 * (1.0 + fabs(t)) : 1e-2 * fabs(t);
     double h_dense = INFINITY; /* longest step the dense output allows, from the last one */
     int retries = 0;
@@ -648,15 +653,12 @@ mft_status mft_muller_path_solve(mft_muller_path *path, double n, double K, doub
                          tol);
 
     gsl_error_handler_t *old_handler = gsl_set_error_handler_off();
-    const double inv_n = 1.0 / n;
-    const int int_exponent = inv_n == floor(inv_n) && inv_n <= 16.0 ? (int)inv_n : 0;
-    path->params = (rate_params){n, inv_n, K, int_exponent};
+    path->params = mft__muller_law_make(n, K, tol);
     /* Relaxation rate onto the JKR branch, |∂q/∂ā| ~ K^n/n on the slow manifold: beyond
      * STIFF_RATE an explicit stepper would be limited by stability, not accuracy. */
     path->stiff = pow(K, n) / n > STIFF_RATE;
     path->step = path->stiff ? path->implicit_step : path->explicit_step;
     gsl_odeiv2_control_init(path->control, 1e-3 * tol, tol, 1.0, 0.0);
-    path->tol = tol;
     mft_muller_summary *sum = &path->summary;
     sum->a_bar_start = a_bar_start;
     sum->delta_bar_start = delta_bar_start;
@@ -715,9 +717,15 @@ failed:
 
 /* ---- dense output ---------------------------------------------------------------------- */
 
+mft__muller_law mft__muller_law_make(double n, double K, double tol) {
+    const double inv_n = 1.0 / n;
+    const int int_exponent = inv_n == floor(inv_n) && inv_n <= 16.0 ? (int)inv_n : 0;
+    return (mft__muller_law){n, inv_n, K, int_exponent,
+                             tol == 0.0 ? MFT_MULLER_DEFAULT_TOLERANCE : tol};
+}
+
 void mft__muller_path_view(const mft_muller_path *path, mft__path_view *view) {
-    *view = (mft__path_view){path->count, path->switch_index, path->a,  path->d,
-                             path->da,    path->d2a,         path->dd, path->d2d};
+    *view = (mft__path_view){path->count, path->switch_index, path->a, path->d, path->params};
 }
 
 double mft_muller_path_a_bar(const mft_muller_path *path, double delta_bar) {
@@ -727,8 +735,8 @@ double mft_muller_path_a_bar(const mft_muller_path *path, double delta_bar) {
 }
 
 double mft__path_view_a_bar(const mft__path_view *path, double delta_bar) {
-    size_t hint = 0;
-    return mft__path_view_a_bar_hint(path, delta_bar, &hint);
+    mft__path_cursor cursor = {0};
+    return mft__path_view_a_bar_at(path, delta_bar, &cursor);
 }
 
 /* Interval k with d[k] >= δ̄ > d[k+1] (δ̄ decreases along the nodes), from a hint: a caller
@@ -757,34 +765,52 @@ static size_t find_interval(const mft__path_view *path, double delta_bar, size_t
     return lo;
 }
 
-double mft__path_view_a_bar_hint(const mft__path_view *path, double delta_bar, size_t *hint) {
+/* The cursor onto interval k, with the derivatives at both its nodes for the interval's phase;
+ * moving on to the next interval of the same phase reuses the shared node's. */
+static void cursor_move(const mft__path_view *path, size_t k, mft__path_cursor *c) {
+    if (c->valid && c->k == k) return;
+    const enum phase ph = k + 1 <= path->switch_index ? PHASE_D : PHASE_A;
+    const size_t sw = path->switch_index;
+    if (c->valid && c->k + 1 == k && (c->k + 1 <= sw ? PHASE_D : PHASE_A) == ph) {
+        c->y1[0] = c->y1[1];
+        c->y2[0] = c->y2[1];
+    } else {
+        node_phase_derivatives(&path->law, ph, k == sw, path->a[k], path->d[k], &c->y1[0],
+                               &c->y2[0]);
+    }
+    node_phase_derivatives(&path->law, ph, k + 1 == sw, path->a[k + 1], path->d[k + 1],
+                           &c->y1[1], &c->y2[1]);
+    c->k = k;
+    c->valid = 1;
+}
+
+double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
+                               mft__path_cursor *cursor) {
     const size_t n = path->count;
     if (n == 0 || !isfinite(delta_bar)) return NAN;
     if (delta_bar >= path->d[0]) return path->a[0];
     if (delta_bar <= path->d[n - 1]) return 0.0;
-    const size_t k = find_interval(path, delta_bar, *hint);
-    *hint = k;
+    const size_t k = find_interval(path, delta_bar, cursor->valid ? cursor->k : 0);
+    cursor_move(path, k, cursor);
+    const double *y1 = cursor->y1, *y2 = cursor->y2;
     if (k + 1 <= path->switch_index)
-        return hermite5(path->d[k], path->d[k + 1], path->a[k], path->da[k], path->d2a[k],
-                        path->a[k + 1], path->da[k + 1], path->d2a[k + 1], delta_bar);
+        return hermite5(path->d[k], path->d[k + 1], path->a[k], y1[0], y2[0], path->a[k + 1],
+                        y1[1], y2[1], delta_bar);
     /* phase A interval: δ̄(ā) is the interpolant, increasing in ā on [a[k+1], a[k]]; invert it
      * by Newton from the linear guess, safeguarded by bisection on the bracket. */
     const double x0 = path->a[k + 1], x1 = path->a[k];
-    const double y0 = path->d[k + 1], y1 = path->d[k];
+    const double y0 = path->d[k + 1], y1v = path->d[k];
     double a_lo = x0, a_hi = x1;
-    double a = x0 + (x1 - x0) * (delta_bar - y0) / (y1 - y0);
+    double a = x0 + (x1 - x0) * (delta_bar - y0) / (y1v - y0);
     const double f_tol = 1e-15 * (1.0 + fabs(delta_bar));
     for (int it = 0; it < 60; ++it) {
-        const double f = hermite5(x0, x1, y0, path->dd[k + 1], path->d2d[k + 1], y1,
-                                  path->dd[k], path->d2d[k], a) -
-                         delta_bar;
+        const double f = hermite5(x0, x1, y0, y1[1], y2[1], y1v, y1[0], y2[0], a) - delta_bar;
         if (fabs(f) <= f_tol) break;
         if (f < 0.0)
             a_lo = a;
         else
             a_hi = a;
-        const double df = hermite5_slope(x0, x1, y0, path->dd[k + 1], path->d2d[k + 1], y1,
-                                         path->dd[k], path->d2d[k], a);
+        const double df = hermite5_slope(x0, x1, y0, y1[1], y2[1], y1v, y1[0], y2[0], a);
         double next = df > 0.0 ? a - f / df : 0.5 * (a_lo + a_hi);
         if (!(next > a_lo && next < a_hi)) next = 0.5 * (a_lo + a_hi);
         if (fabs(next - a) <= 1e-15 * fabs(a) || a_hi - a_lo <= 1e-15 * a_hi) {

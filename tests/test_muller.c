@@ -6,6 +6,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <cmocka.h>
@@ -14,6 +15,7 @@
 #include "mft/jkr.h"
 #include "mft/material.h"
 #include "mft/muller.h"
+#include "../src/internal.h" /* the compact path view that src/contact.c stores paths with */
 #include "oracle.h"
 #include "support.h"
 
@@ -196,6 +198,50 @@ static void test_dense_output_matches_work(void **state) {
     }
 }
 
+/* A stored path keeps only its nodes (ā, δ̄) and its law; its dense output recomputes the
+ * nodes' derivatives. Walked with a cursor (as the curve sums do, reusing a node's derivatives
+ * from one interval to the next) it equals the path's own dense output bit for bit, on both
+ * phases, across the switch, and for the stiff derivative formula (large K). */
+static void test_compact_view_is_the_path(void **state) {
+    mft_muller_path *p = *state;
+    const double Ks[] = {0.12, 1.2, 10.0, 3e4};
+    const double tols[] = {0.0, 1e-9, 1e-13};
+    for (size_t j = 0; j < 4; ++j) {
+        for (size_t t = 0; t < 3; ++t) {
+            double a, d;
+            start_at_load(3.0, &a, &d);
+            assert_int_equal(mft_muller_path_solve(p, j == 1 ? 0.3 : 0.25, Ks[j], a, d, tols[t]),
+                             MFT_OK);
+            const mft_muller_summary *s = mft_muller_path_summary(p);
+            const double *na, *nd;
+            const size_t n = mft_muller_path_nodes(p, &na, &nd);
+            double *ca = malloc(n * sizeof *ca), *cd = malloc(n * sizeof *cd);
+            assert_non_null(ca);
+            assert_non_null(cd);
+            memcpy(ca, na, n * sizeof *ca);
+            memcpy(cd, nd, n * sizeof *cd);
+            mft__path_view own;
+            mft__muller_path_view(p, &own);
+            const mft__path_view copy = {n, own.switch_index, ca, cd,
+                                         mft__muller_law_make(j == 1 ? 0.3 : 0.25, Ks[j], tols[t])};
+            mft__path_cursor cursor = {0};
+            size_t mismatches = 0, phase_a = 0;
+            const int m = 5000;
+            for (int q = 0; q <= m; ++q) {
+                const double x = s->delta_bar_start + (s->delta_bar_detach - s->delta_bar_start) *
+                                                          (double)q / m;
+                const double walked = mft__path_view_a_bar_at(&copy, x, &cursor);
+                mismatches += walked != mft_muller_path_a_bar(p, x);
+                phase_a += cursor.valid && cursor.k >= own.switch_index;
+            }
+            free(ca);
+            free(cd);
+            assert_int_equal(mismatches, 0);
+            assert_true(phase_a > 0); /* the walk did cross into phase A */
+        }
+    }
+}
+
 static void test_bad_arguments(void **state) {
     mft_muller_path *p = *state;
     assert_int_equal(mft_muller_path_solve(p, 0.0, 1.0, 1.0, 1.0, 0.0), MFT_ERR_RANGE);
@@ -240,6 +286,7 @@ int main(void) {
         cmocka_unit_test_setup_teardown(test_elastic_limit, setup, teardown),
         cmocka_unit_test_setup_teardown(test_robust_over_validated_ranges, setup, teardown),
         cmocka_unit_test_setup_teardown(test_dense_output_matches_work, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_compact_view_is_the_path, setup, teardown),
         cmocka_unit_test_setup_teardown(test_bad_arguments, setup, teardown),
         cmocka_unit_test(test_beta_from_velocity),
     };
