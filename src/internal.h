@@ -57,8 +57,17 @@ typedef struct {
     size_t count, switch_index;
     const double *a, *d;
     mft__muller_law law;
+    size_t base; /* a[0] is the path's node `base`: a view of a stretch of the nodes answers
+                  * only within them; switch_index counts from the path's first node */
 } mft__path_view;
 void mft__muller_path_view(const mft_muller_path *path, mft__path_view *view);
+/* mft_muller_path_solve stopped at the first node with δ̄ < delta_bar_stop (or at detachment,
+ * if that comes first): the same nodes as the full solve up to there, no summary beyond the
+ * start (NaN) unless it reached detachment. For evaluating a path near one approach without
+ * keeping all of it. */
+mft_status mft__muller_path_solve_until(mft_muller_path *path, double n, double K,
+                                        double a_bar_start, double delta_bar_start, double tol,
+                                        double delta_bar_stop);
 /* ā at δ̄ on the path; ā_start above the start, 0 past detachment. */
 double mft__path_view_a_bar(const mft__path_view *path, double delta_bar);
 /* The same with a cursor (zero-initialised, then kept): for monotone sequences of δ̄ it finds

@@ -72,6 +72,8 @@ struct mft_muller_path {
     double *da, *d2a;    /* dā/dδ̄ and d²ā/dδ̄² (phase D nodes and the switch node) */
     double *dd, *d2d;    /* dδ̄/dā and d²δ̄/dā² (switch node and phase A nodes) */
     size_t switch_index; /* first node of phase A; intervals before it are phase D */
+    double stop_d;       /* a partial solve ends at the first node with δ̄ < stop_d */
+    int stopped;         /* ... and did */
     mft_muller_summary summary;
     char error[MFT_ERROR_MESSAGE_MAX];
 
@@ -506,6 +508,10 @@ static mft_status integrate_phase(mft_muller_path *path, enum phase ph, double t
         }
         retries = 0;
         if (switching) break;
+        if (d < path->stop_d) {
+            path->stopped = 1;
+            break;
+        }
     }
     return MFT_OK;
 }
@@ -634,10 +640,18 @@ static int locate_pull_off(mft_muller_path *path) {
 
 mft_status mft_muller_path_solve(mft_muller_path *path, double n, double K, double a_bar_start,
                                  double delta_bar_start, double tol) {
+    return mft__muller_path_solve_until(path, n, K, a_bar_start, delta_bar_start, tol, -INFINITY);
+}
+
+mft_status mft__muller_path_solve_until(mft_muller_path *path, double n, double K,
+                                        double a_bar_start, double delta_bar_start, double tol,
+                                        double delta_bar_stop) {
     if (path == NULL) return MFT_ERR_INVALID;
     path->error[0] = '\0';
     path->count = 0;
     path->switch_index = 0;
+    path->stop_d = delta_bar_stop;
+    path->stopped = 0;
     memset(&path->summary, 0, sizeof path->summary);
     if (tol == 0.0) tol = MFT_MULLER_DEFAULT_TOLERANCE;
     if (!(n > 0.0 && n <= 1.0))
@@ -676,16 +690,23 @@ mft_status mft_muller_path_solve(mft_muller_path *path, double n, double K, doub
         t = -d_eq;
         if (!push_node(path, a, d_eq, PHASE_D, 0)) goto out_of_memory;
     }
+    if (path->d[path->count - 1] < delta_bar_stop) {
+        path->switch_index = path->count - 1;
+        goto stopped;
+    }
 
     /* Phase D: t = −δ̄ until q >= Q_SWITCH; phase A: t = −ā from the switch node exactly to
      * t = 0 (detachment). */
     st = integrate_phase(path, PHASE_D, t, y, &steps);
     if (st != MFT_OK) goto failed;
     path->switch_index = path->count - 1;
+    if (path->stopped) goto stopped;
     const size_t k = path->switch_index;
     double ya[2] = {path->d[k], y[1]};
     st = integrate_phase(path, PHASE_A, -path->a[k], ya, &steps);
     if (st != MFT_OK) goto failed;
+    if (path->stopped && path->a[path->count - 1] != 0.0) goto stopped;
+    path->stopped = 0; /* reached detachment: complete */
     path->a[path->count - 1] = 0.0; /* t = 0 exactly, written as such */
     sum->delta_bar_detach = ya[0];
     sum->work_bar = ya[1];
@@ -694,6 +715,14 @@ mft_status mft_muller_path_solve(mft_muller_path *path, double n, double K, doub
         st = MFT_ERR_NUMERIC;
         goto failed;
     }
+    gsl_set_error_handler(old_handler);
+    return MFT_OK;
+
+stopped: /* the nodes so far are those of the full solve; no summary beyond the start */
+    path->stopped = 1;
+    sum->delta_bar_detach = sum->work_bar = sum->pull_off_bar = NAN;
+    sum->delta_bar_pull_off = NAN;
+    sum->steps = steps;
     gsl_set_error_handler(old_handler);
     return MFT_OK;
 
@@ -725,7 +754,7 @@ mft__muller_law mft__muller_law_make(double n, double K, double tol) {
 }
 
 void mft__muller_path_view(const mft_muller_path *path, mft__path_view *view) {
-    *view = (mft__path_view){path->count, path->switch_index, path->a, path->d, path->params};
+    *view = (mft__path_view){path->count, path->switch_index, path->a, path->d, path->params, 0};
 }
 
 double mft_muller_path_a_bar(const mft_muller_path *path, double delta_bar) {
@@ -769,16 +798,16 @@ static size_t find_interval(const mft__path_view *path, double delta_bar, size_t
  * moving on to the next interval of the same phase reuses the shared node's. */
 static void cursor_move(const mft__path_view *path, size_t k, mft__path_cursor *c) {
     if (c->valid && c->k == k) return;
-    const enum phase ph = k + 1 <= path->switch_index ? PHASE_D : PHASE_A;
-    const size_t sw = path->switch_index;
-    if (c->valid && c->k + 1 == k && (c->k + 1 <= sw ? PHASE_D : PHASE_A) == ph) {
+    const size_t b = path->base, sw = path->switch_index;
+    const enum phase ph = b + k + 1 <= sw ? PHASE_D : PHASE_A;
+    if (c->valid && c->k + 1 == k && (b + c->k + 1 <= sw ? PHASE_D : PHASE_A) == ph) {
         c->y1[0] = c->y1[1];
         c->y2[0] = c->y2[1];
     } else {
-        node_phase_derivatives(&path->law, ph, k == sw, path->a[k], path->d[k], &c->y1[0],
+        node_phase_derivatives(&path->law, ph, b + k == sw, path->a[k], path->d[k], &c->y1[0],
                                &c->y2[0]);
     }
-    node_phase_derivatives(&path->law, ph, k + 1 == sw, path->a[k + 1], path->d[k + 1],
+    node_phase_derivatives(&path->law, ph, b + k + 1 == sw, path->a[k + 1], path->d[k + 1],
                            &c->y1[1], &c->y2[1]);
     c->k = k;
     c->valid = 1;
@@ -793,7 +822,7 @@ double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
     const size_t k = find_interval(path, delta_bar, cursor->valid ? cursor->k : 0);
     cursor_move(path, k, cursor);
     const double *y1 = cursor->y1, *y2 = cursor->y2;
-    if (k + 1 <= path->switch_index)
+    if (path->base + k + 1 <= path->switch_index)
         return hermite5(path->d[k], path->d[k + 1], path->a[k], y1[0], y2[0], path->a[k + 1],
                         y1[1], y2[1], delta_bar);
     /* phase A interval: δ̄(ā) is the interpolant, increasing in ā on [a[k+1], a[k]]; invert it

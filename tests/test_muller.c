@@ -223,7 +223,8 @@ static void test_compact_view_is_the_path(void **state) {
             mft__path_view own;
             mft__muller_path_view(p, &own);
             const mft__path_view copy = {n, own.switch_index, ca, cd,
-                                         mft__muller_law_make(j == 1 ? 0.3 : 0.25, Ks[j], tols[t])};
+                                         mft__muller_law_make(j == 1 ? 0.3 : 0.25, Ks[j], tols[t]),
+                                         0};
             mft__path_cursor cursor = {0};
             size_t mismatches = 0, phase_a = 0;
             const int m = 5000;
@@ -240,6 +241,51 @@ static void test_compact_view_is_the_path(void **state) {
             assert_true(phase_a > 0); /* the walk did cross into phase A */
         }
     }
+}
+
+/* A solve stopped at δ̄_stop has the full solve's first nodes, bit for bit, down to the first
+ * one below δ̄_stop; a view of a stretch of them (base k0) answers as the whole path there. */
+static void test_partial_solve_is_a_prefix(void **state) {
+    mft_muller_path *full = *state, *part = mft_muller_path_create();
+    assert_non_null(part);
+    double a, d;
+    start_at_load(3.0, &a, &d);
+    assert_int_equal(mft_muller_path_solve(full, 0.25, 1.2, a, d, 0.0), MFT_OK);
+    const mft_muller_summary *s = mft_muller_path_summary(full);
+    const double *fa, *fd, *pa, *pd;
+    const size_t n = mft_muller_path_nodes(full, &fa, &fd);
+    for (int q = 1; q <= 9; ++q) {
+        const double stop = s->delta_bar_start + (s->delta_bar_detach - s->delta_bar_start) * q / 10.0;
+        assert_int_equal(mft__muller_path_solve_until(part, 0.25, 1.2, a, d, 0.0, stop), MFT_OK);
+        const size_t m = mft_muller_path_nodes(part, &pa, &pd);
+        assert_true(m >= 2 && m <= n);
+        assert_memory_equal(pa, fa, m * sizeof *pa);
+        assert_memory_equal(pd, fd, m * sizeof *pd);
+        assert_true(pd[m - 1] < stop && pd[m - 2] >= stop);
+        assert_true(isnan(mft_muller_path_summary(part)->work_bar));
+        /* the stretch from the last node above the midpoint between start and stop */
+        const double top = 0.5 * (s->delta_bar_start + stop);
+        size_t k0 = 0;
+        while (k0 + 1 < m && pd[k0 + 1] >= top) ++k0;
+        mft__path_view whole, stretch;
+        mft__muller_path_view(part, &whole);
+        stretch = whole;
+        stretch.a += k0;
+        stretch.d += k0;
+        stretch.count -= k0;
+        stretch.base = k0;
+        mft__path_cursor cursor = {0};
+        for (int j = 0; j <= 200; ++j) {
+            const double x = top + (stop - top) * j / 200.0;
+            assert_true(mft__path_view_a_bar_at(&stretch, x, &cursor) ==
+                        mft_muller_path_a_bar(full, x));
+        }
+    }
+    /* a stop below detachment is the full solve */
+    assert_int_equal(mft__muller_path_solve_until(part, 0.25, 1.2, a, d, 0.0, -1e9), MFT_OK);
+    assert_true(mft_muller_path_summary(part)->work_bar == s->work_bar);
+    assert_int_equal(mft_muller_path_nodes(part, &pa, &pd), n);
+    mft_muller_path_free(part);
 }
 
 static void test_bad_arguments(void **state) {
@@ -287,6 +333,7 @@ int main(void) {
         cmocka_unit_test_setup_teardown(test_robust_over_validated_ranges, setup, teardown),
         cmocka_unit_test_setup_teardown(test_dense_output_matches_work, setup, teardown),
         cmocka_unit_test_setup_teardown(test_compact_view_is_the_path, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_partial_solve_is_a_prefix, setup, teardown),
         cmocka_unit_test_setup_teardown(test_bad_arguments, setup, teardown),
         cmocka_unit_test(test_beta_from_velocity),
     };
