@@ -42,6 +42,8 @@ typedef struct {
     int resume;
     double tolerance; /* Muller integration tolerance, 0 = the library's default */
     size_t block_asperities; /* --block-asperities (0: the library's default) */
+    size_t path_memory_bytes; /* --path-memory (given in MiB), when path_memory_given */
+    int path_memory_given;
     int split;               /* --split: every cycle shared by all MPI ranks */
 } cli_scenario_args;
 
@@ -68,8 +70,8 @@ typedef struct {
 void cli_progress_init(cli_progress *p, int quiet);
 int cli_progress_report(size_t done, size_t total, void *user);
 /* Within a long viscoelastic cycle (an mft_progress_fn for mft_run_options.path_progress, on
- * the same state): at most two lines a second, "mft: cycle 3 of 40: Muller paths 45 % (433000
- * of 971359 contacts)"; non-zero once a SIGINT or SIGTERM came, which stops the cycle. */
+ * the same state): at most two lines a second, "mft: cycle 3 of 40: Muller paths 45 % (874000
+ * of 1942718 integrations)": one per contact, two when the paths are streamed; non-zero once a SIGINT or SIGTERM came, which stops the cycle. */
 int cli_progress_paths(size_t done, size_t total, void *user);
 
 /* mft run in this process alone: loads the scenario, runs, says where the results are; the

@@ -11,7 +11,8 @@
 static void usage(FILE *out) {
     fprintf(out,
             "Usage: mft run SCENARIO [-o DIR] [--set SECTION.KEY=VALUE]... [--force] [--resume]\n"
-            "               [--tolerance TOL] [--block-asperities N] [--split] [--quiet]\n"
+            "               [--tolerance TOL] [--block-asperities N] [--path-memory MIB]\n"
+            "               [--split] [--quiet]\n"
             "       mpirun -n N mft run SCENARIO ...   (the cycles shared over N MPI ranks)\n"
             "\n"
             "Runs one loading-unloading cycle for every combination of the scenario's list keys\n"
@@ -38,6 +39,9 @@ static void usage(FILE *out) {
             "                      1e-11; 1e-13 is the benchmarks' reference mode)\n"
             "  --block-asperities N  asperities per summation block of a cycle (default 4096);\n"
             "                      results depend on it in the last bits only\n"
+            "  --path-memory MIB   memory for a cycle's Muller paths (default 512): beyond it\n"
+            "                      they are streamed, integrated twice but not kept; the same\n"
+            "                      results either way\n"
             "  --split             under mpirun: every cycle shared by all ranks, each with its\n"
             "                      blocks of asperities (automatic from 10^6 asperities)\n"
             "  -q, --quiet         no progress on standard error\n"
@@ -99,7 +103,7 @@ int cli_progress_paths(size_t done, size_t total, void *user) {
     clock_gettime(CLOCK_MONOTONIC, &now);
     if (seconds_between(ps->last, now) < 0.5) return 0;
     ps->last = now;
-    fprintf(stderr, "mft: cycle %zu of %zu: Muller paths %.0f %% (%zu of %zu contacts)\n",
+    fprintf(stderr, "mft: cycle %zu of %zu: Muller paths %.0f %% (%zu of %zu integrations)\n",
             ps->done + 1, ps->total, 100.0 * (double)done / (double)total, done, total);
     return 0;
 }
@@ -147,7 +151,9 @@ int cli_run_serial(const cli_scenario_args *args, const char *out_dir) {
                                   .progress_user = &ps,
                                   .path_progress = cli_progress_paths,
                                   .path_progress_user = &ps,
-                                  .block_asperities = args->block_asperities};
+                                  .block_asperities = args->block_asperities,
+                                  .path_memory_bytes = args->path_memory_bytes,
+                                  .path_memory_given = args->path_memory_given};
     const mft_status st = mft_run_scenario(sc, out_dir, &opts, &err);
     free(sc);
     if (st != MFT_OK) {

@@ -615,7 +615,9 @@ int cli_run_mpi(const cli_scenario_args *args, const char *out_dir) {
     const mft_run_options opts = {.muller_tolerance = args->tolerance,
                                   .force = args->force,
                                   .resume = args->resume,
-                                  .block_asperities = args->block_asperities};
+                                  .block_asperities = args->block_asperities,
+                                  .path_memory_bytes = args->path_memory_bytes,
+                                  .path_memory_given = args->path_memory_given};
     study = mft_study_create(sc, &opts, &err);
     if (study == NULL) { /* the surface file, say, is not readable on that rank's node */
         if (rank == 0)

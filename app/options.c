@@ -55,6 +55,15 @@ int cli_parse_scenario_args(int argc, char **argv, const char *command, cli_scen
                 return EXIT_USAGE;
             }
             out->block_asperities = v;
+        } else if (strcmp(a, "--path-memory") == 0 && out->allow_force) {
+            unsigned v = 0;
+            if (++i >= argc || cli_parse_unsigned(argv[i], &v) != 0) {
+                cli_error("%s: --path-memory needs a non-negative integer (MiB for the Muller "
+                          "paths of a cycle)", command);
+                return EXIT_USAGE;
+            }
+            out->path_memory_bytes = (size_t)v << 20;
+            out->path_memory_given = 1;
         } else if (strcmp(a, "--split") == 0 && out->allow_force) {
             out->split = 1;
         } else if (strcmp(a, "--realization") == 0 && out->allow_realization) {

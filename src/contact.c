@@ -38,6 +38,8 @@
 /* Elastic pull-off without release samples: points per zoom level, and the most releases a
  * bracket may hold before each of them is evaluated. */
 #define PULL_OFF_ZOOM 32
+/* Nodes a Muller path is assumed to have when deciding whether the paths fit the budget. */
+#define PATH_NODES_NOMINAL 256
 
 enum branch { BRANCH_LOADING, BRANCH_ELASTIC, BRANCH_VISCOELASTIC };
 
@@ -77,6 +79,7 @@ struct mft_contact {
     double *partials;        /* work: one vector per own block ... */
     double *reduced;         /* ... and their sum */
     double *block_values;    /* work: one value per block of the surface, and its gathering */
+    double *scalars;         /* work: a few values per own block (failures, works, steps) */
 
     /* loaded state */
     int loaded;
@@ -95,7 +98,12 @@ struct mft_contact {
     mft_muller_path **solvers;
     node_store *stores;
     int *path_store;
-    size_t *path_offset, *path_count, *path_switch;
+    size_t *path_offset, *path_count, *path_switch, *path_base;
+    /* kept: every node of every path; streamed (more than path_budget bytes estimated): only
+     * one block's paths at a time, then the nodes around the pull-off (see unload_streamed) */
+    size_t path_budget;
+    int streamed;
+    double bracket_lo_m, bracket_hi_m; /* streamed: the approaches the kept nodes cover */
     double *path_work_bar; /* per contact, summed in index order afterwards */
     size_t *path_steps;
 
@@ -154,6 +162,8 @@ void mft_contact_free(mft_contact *c) {
     free(c->path_offset);
     free(c->path_count);
     free(c->path_switch);
+    free(c->path_base);
+    free(c->scalars);
     free(c->path_work_bar);
     free(c->path_steps);
     for (int t = 0; c->solvers && t < c->threads; ++t) mft_muller_path_free(c->solvers[t]);
@@ -230,6 +240,8 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     c->path_offset = malloc(n * sizeof(size_t));
     c->path_count = malloc(n * sizeof(size_t));
     c->path_switch = malloc(n * sizeof(size_t));
+    c->path_base = malloc(n * sizeof(size_t));
+    c->path_budget = MFT_CONTACT_PATH_BUDGET;
     c->path_work_bar = malloc(n * sizeof(double));
     c->path_steps = malloc(n * sizeof(size_t));
 #ifdef _OPENMP
@@ -256,9 +268,10 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     c->partials = malloc((mine ? mine : 1) * c->vector_width * sizeof(double));
     c->reduced = malloc(c->vector_width * sizeof(double));
     c->block_values = malloc((mine + 1) * c->blocks * sizeof(double));
+    c->scalars = malloc(2 * (mine ? mine : 1) * sizeof(double));
     if (!c->gap_m || !c->radius_m || !c->a0_m || !c->delta0_m || !c->F0_N || !c->a_max_bar ||
         !c->release_m || !c->path_store || !c->path_offset || !c->path_count ||
-        !c->path_switch || !c->path_work_bar || !c->path_steps || !solvers_ok || !c->sample_m ||
+        !c->path_switch || !c->path_base || !c->scalars || !c->path_work_bar || !c->path_steps || !solvers_ok || !c->sample_m ||
         !c->sample_totals || !c->partials || !c->reduced || !c->block_values ||
         !curve_alloc(&c->load_curve, curve_points + 1) ||
         !curve_alloc(&c->unload_curve, curve_points + 2 * releases + 2))
@@ -366,12 +379,17 @@ static void add_contact(const mft_contact *c, size_t i, double a_bar, double d_b
     t->N += 1;
 }
 
+/* Contact i's Muller law on the last viscoelastic unloading. */
+static mft__muller_law path_of_law(const mft_contact *c, size_t i) {
+    const double K = mft_muller_K(&c->material, c->radius_m[i], c->beta);
+    return mft__muller_law_make(c->material.gent_schultz_n, K, c->tol);
+}
+
 static mft__path_view path_of(const mft_contact *c, size_t i) {
     const size_t o = c->path_offset[i];
     double *const *v = c->stores[c->path_store[i]].v;
-    const double K = mft_muller_K(&c->material, c->radius_m[i], c->beta);
     return (mft__path_view){c->path_count[i], c->path_switch[i], v[0] + o, v[1] + o,
-                            mft__muller_law_make(c->material.gent_schultz_n, K, c->tol)};
+                            path_of_law(c, i), c->path_base[i]};
 }
 
 /* Sum over asperities [lo, hi) of their contributions at approach Δ on a branch: loading uses
@@ -438,18 +456,20 @@ static totals totals_at(const mft_contact *c, enum branch b, double delta_m, siz
 /* Totals at monotone samples xs[0 .. m): the same sums as totals_at, organised for speed.
  * Samples are cut into blocks of fixed size; for every pair (asperity block, sample block) the
  * block's contacts walk through the samples in index order, starting each evaluation from the
- * previous one (warm Newton start, path node hint). Pairs run in parallel, each into its own
- * partials, so the result is the same for any number of threads. */
+ * previous one (warm Newton start, path node cursor). Pairs run in parallel, each into its own
+ * partials, so the result is the same for any number of threads. sample_partials fills the
+ * partials of own blocks [lb0, lb1) (4 doubles per sample at partials + lb·4m), sample_sums
+ * adds them up; totals_at_samples does both for every own block. */
 #define SAMPLE_BLOCK 64
-static void totals_at_samples(const mft_contact *c, enum branch b, const double *xs, size_t m,
-                              totals *out) {
+static void sample_partials(const mft_contact *c, enum branch b, const double *xs, size_t m,
+                            size_t lb0, size_t lb1) {
     const size_t sblocks = (m + SAMPLE_BLOCK - 1) / SAMPLE_BLOCK;
     const size_t n = b == BRANCH_LOADING ? c->count : c->active;
     const size_t width = 4 * m;
-    const long tasks = (long)(own_blocks(c) * sblocks);
+    const long tasks = (long)((lb1 - lb0) * sblocks);
 #pragma omp parallel for schedule(dynamic, 1)
     for (long task = 0; task < tasks; ++task) {
-        const size_t lb = (size_t)task / sblocks, blk = (size_t)task % sblocks;
+        const size_t lb = lb0 + (size_t)task / sblocks, blk = (size_t)task % sblocks;
         const size_t j0 = blk * SAMPLE_BLOCK;
         const size_t j1 = j0 + SAMPLE_BLOCK < m ? j0 + SAMPLE_BLOCK : m;
         double *part = c->partials + lb * width;
@@ -487,8 +507,17 @@ static void totals_at_samples(const mft_contact *c, enum branch b, const double 
         }
         for (size_t j = j0; j < j1; ++j) totals_to_vector(acc[j - j0], part + 4 * j);
     }
-    sum_blocks(c, c->partials, width, c->reduced);
+}
+
+static void sample_sums(const mft_contact *c, size_t m, totals *out) {
+    sum_blocks(c, c->partials, 4 * m, c->reduced);
     for (size_t j = 0; j < m; ++j) out[j] = totals_from_vector(c->reduced + 4 * j);
+}
+
+static void totals_at_samples(const mft_contact *c, enum branch b, const double *xs, size_t m,
+                              totals *out) {
+    sample_partials(c, b, xs, m, 0, own_blocks(c));
+    sample_sums(c, m, out);
 }
 
 /* ---- loading --------------------------------------------------------------------------- */
@@ -706,15 +735,18 @@ mft_status mft_contact_probe(mft_contact *c, double load_N, mft_probe_result *ou
 
 /* ---- unloading ------------------------------------------------------------------------- */
 
-/* Appends a solved path's nodes to a thread's compact store (amortised growth: the buffers are
- * kept across unloadings). */
-static int store_path(mft_contact *c, int t, size_t i, const mft_muller_path *path) {
+/* ---- viscoelastic paths ----------------------------------------------------------------- */
+
+/* Appends nodes [k0, count) of a solved path to a thread's compact store (amortised growth: the
+ * buffers are kept across unloadings) as contact i's path. */
+static int store_path(mft_contact *c, int t, size_t i, const mft_muller_path *path, size_t k0) {
     mft__path_view v;
     mft__muller_path_view(path, &v);
+    const size_t n = v.count - k0;
     node_store *st = &c->stores[t];
-    if (st->count + v.count > st->capacity) {
+    if (st->count + n > st->capacity) {
         size_t cap = st->capacity ? st->capacity : 4096;
-        while (cap < st->count + v.count) cap *= 2;
+        while (cap < st->count + n) cap *= 2;
         for (int k = 0; k < 2; ++k) {
             double *grown = realloc(st->v[k], cap * sizeof(double));
             if (grown == NULL) return 0;
@@ -722,14 +754,345 @@ static int store_path(mft_contact *c, int t, size_t i, const mft_muller_path *pa
         }
         st->capacity = cap;
     }
-    memcpy(st->v[0] + st->count, v.a, v.count * sizeof(double));
-    memcpy(st->v[1] + st->count, v.d, v.count * sizeof(double));
+    memcpy(st->v[0] + st->count, v.a + k0, n * sizeof(double));
+    memcpy(st->v[1] + st->count, v.d + k0, n * sizeof(double));
     c->path_store[i] = t;
     c->path_offset[i] = st->count;
-    c->path_count[i] = v.count;
+    c->path_count[i] = n;
     c->path_switch[i] = v.switch_index;
-    st->count += v.count;
+    c->path_base[i] = k0;
+    st->count += n;
     return 1;
+}
+
+static int thread_index(void) {
+#ifdef _OPENMP
+    return omp_get_thread_num();
+#else
+    return 0;
+#endif
+}
+
+/* The state of one round of path integrations over this part's contacts: progress (integrations
+ * done, reported about every 1 %), a stop asked by the progress callback, the first failure. */
+typedef struct {
+    size_t total, report_every, done, next_report;
+    int stop;
+    size_t failed_at;
+    mft_status failed_status;
+} path_round;
+
+static path_round path_round_start(size_t total) {
+    return (path_round){total, total / 100 + 1, 0, total / 100 + 1, 0, SIZE_MAX, MFT_OK};
+}
+
+/* Counts `count` more integrations; whichever thread crosses the next mark reports, one at a
+ * time, and a non-zero answer stops the round. */
+static void path_round_count(mft_contact *c, path_round *pr, size_t count) {
+    if (c->progress == NULL) return;
+    size_t done_now, due;
+#pragma omp atomic capture
+    done_now = pr->done += count;
+#pragma omp atomic read
+    due = pr->next_report;
+    if (done_now < due || done_now >= pr->total) return;
+#pragma omp critical(mft_contact_progress)
+    {
+#pragma omp atomic read
+        due = pr->next_report;
+        if (done_now >= due) {
+#pragma omp atomic write
+            pr->next_report = done_now + pr->report_every;
+            if (c->progress(done_now, pr->total, c->progress_user) != 0) {
+#pragma omp atomic write
+                pr->stop = 1;
+            }
+        }
+    }
+}
+
+static int path_round_stopping(const path_round *pr) {
+    int stopping;
+#pragma omp atomic read
+    stopping = pr->stop;
+    return stopping;
+}
+
+/* Keeps the failure of the lowest contact index, whatever the order of the threads. */
+static void path_round_fail(const mft_contact *c, path_round *pr, size_t i, mft_status st, int t,
+                            mft_error *err) {
+#pragma omp critical(mft_contact_failure)
+    if (i < pr->failed_at) {
+        pr->failed_at = i;
+        pr->failed_status = st;
+        mft__error_set(err, st, "contact: asperity at gap %g m: %s", c->gap_m[i],
+                       st == MFT_ERR_NOMEM ? "out of memory for its path"
+                                           : mft_muller_path_error(c->solvers[t]));
+    }
+}
+
+/* Contact i's Muller path on thread t's solver, from its equilibrium at Δ_max to detachment
+ * or to the first node below δ̄ = stop_bar. */
+static mft_status solve_path(const mft_contact *c, int t, size_t i, double stop_bar) {
+    const double K = mft_muller_K(&c->material, c->radius_m[i], c->beta);
+    const double d_bar = (c->loading.delta_max_m - c->gap_m[i]) / c->delta0_m[i];
+    return mft__muller_path_solve_until(c->solvers[t], c->material.gent_schultz_n, K,
+                                        c->a_max_bar[i], d_bar, c->tol, stop_bar);
+}
+
+/* Release, work and steps of contact i from its solved path on thread t. */
+static void take_summary(mft_contact *c, int t, size_t i) {
+    const mft_muller_summary *s = mft_muller_path_summary(c->solvers[t]);
+    c->release_m[i] = c->gap_m[i] + s->delta_bar_detach * c->delta0_m[i];
+    c->path_work_bar[i] = s->work_bar;
+    c->path_steps[i] = s->steps;
+}
+
+/* The whole paths of contacts [lo, hi), in parallel, each kept in its thread's store. */
+static void integrate_paths(mft_contact *c, size_t lo, size_t hi, path_round *pr,
+                            mft_error *err) {
+#pragma omp parallel for schedule(dynamic, 4)
+    for (long li = (long)lo; li < (long)hi; ++li) {
+        const size_t i = (size_t)li;
+        const int t = thread_index();
+        if (path_round_stopping(pr)) continue;
+        mft_status st = solve_path(c, t, i, -INFINITY);
+        if (st == MFT_OK && !store_path(c, t, i, c->solvers[t], 0)) st = MFT_ERR_NOMEM;
+        if (st != MFT_OK) {
+            path_round_fail(c, pr, i, st, t, err);
+            continue;
+        }
+        take_summary(c, t, i);
+        path_round_count(c, pr, 1);
+    }
+}
+
+/* Own contacts [*lo, *hi) among the active ones. */
+static void own_active(const mft_contact *c, size_t *lo, size_t *hi) {
+    size_t unused;
+    *lo = *hi = 0;
+    if (own_blocks(c) == 0) return;
+    block_range(c, 0, c->active, lo, &unused);
+    block_range(c, own_blocks(c) - 1, c->active, &unused, hi);
+}
+
+/* Every part learns of the first failure of a round, by block: (index + 1)·16 − status; the
+ * status, with err naming the contact (the same message on every part). */
+static mft_status gather_failure(mft_contact *c, const path_round *pr, mft_error *err) {
+    const size_t mine = own_blocks(c);
+    for (size_t lb = 0; lb < mine; ++lb) {
+        size_t b_lo, b_hi;
+        block_range(c, lb, c->active, &b_lo, &b_hi);
+        c->scalars[lb] = pr->failed_at >= b_lo && pr->failed_at < b_hi
+                             ? (double)(pr->failed_at + 1) * 16.0 - (double)pr->failed_status
+                             : 0.0;
+    }
+    const double *failures = gather_block_values(c, c->scalars);
+    for (size_t blk = 0; blk < c->blocks; ++blk) {
+        if (failures[blk] == 0.0) continue;
+        if (blk >= c->block_first && blk < c->block_end) return pr->failed_status; /* in err */
+        const size_t code = (size_t)failures[blk];
+        const size_t i = code / 16 - 1;
+        const mft_status st = (mft_status)(-(int)(code % 16));
+        return mft__error_set(err, st, "contact: asperity at gap %g m failed in another "
+                                       "part of the split cycle (%s)",
+                              c->gap_m[i], mft_strerror(st));
+    }
+    return MFT_OK;
+}
+
+/* The paths' total work and steps, and the last release over every part. */
+static void path_totals(mft_contact *c, mft_unloading_result *r, double *delta_end) {
+    const size_t mine = own_blocks(c);
+    for (size_t lb = 0; lb < mine; ++lb) {
+        size_t b_lo, b_hi;
+        block_range(c, lb, c->active, &b_lo, &b_hi);
+        double W = 0.0, steps = 0.0, end = INFINITY;
+        for (size_t i = b_lo; i < b_hi; ++i) {
+            W += c->F0_N[i] * c->delta0_m[i] * c->path_work_bar[i];
+            steps += (double)c->path_steps[i];
+            end = fmin(end, c->release_m[i]);
+        }
+        c->scalars[2 * lb] = W;
+        c->scalars[2 * lb + 1] = steps;
+        c->reduced[lb] = end;
+    }
+    double sums[2];
+    sum_blocks(c, c->scalars, 2, sums);
+    r->work_J = sums[0];
+    r->integration_steps = (size_t)sums[1];
+    const double *ends = gather_block_values(c, c->reduced);
+    for (size_t blk = 0; blk < c->blocks; ++blk) *delta_end = fmin(*delta_end, ends[blk]);
+}
+
+/* The last release over every part, integrating only the contacts that can be last.
+ *
+ * Trajectories of Muller's planar ODE do not cross, and a smaller K recedes more slowly, so the
+ * path from the highest start (the deepest contact's ā_max, δ̄_max) at the smallest K of the
+ * part lies above every contact's path and detaches last, at δ̄_lb: contact i releases at
+ * Δ >= g_i + δ̄_lb δ0_i. The contact with the lowest such bound gives a release U; only the
+ * contacts whose bound (less a margin for integration error) is below U can release before it.
+ * If the bound's path fails, every contact is a candidate. The result is checked against all
+ * releases later (unload_streamed), so a wrong bound could cost time, never a wrong grid. */
+#define LAST_RELEASE_MARGIN 1e-7 /* in δ̄ */
+static double last_release(mft_contact *c) {
+    size_t lo, hi;
+    own_active(c, &lo, &hi);
+    const size_t mine = own_blocks(c);
+    for (size_t lb = 0; lb < mine; ++lb) c->scalars[lb] = INFINITY;
+    if (hi > lo) {
+        size_t deepest = lo, slowest = lo;
+        for (size_t i = lo; i < hi; ++i) {
+            if (c->a_max_bar[i] > c->a_max_bar[deepest]) deepest = i;
+            if (c->radius_m[i] > c->radius_m[slowest]) slowest = i; /* K ∝ R^(−1/3) */
+        }
+        const double K = mft_muller_K(&c->material, c->radius_m[slowest], c->beta);
+        const double d_bar = (c->loading.delta_max_m - c->gap_m[deepest]) / c->delta0_m[deepest];
+        double bound = -INFINITY;
+        if (mft_muller_path_solve(c->solvers[0], c->material.gent_schultz_n, K,
+                                  c->a_max_bar[deepest], d_bar, c->tol) == MFT_OK)
+            bound = mft_muller_path_summary(c->solvers[0])->delta_bar_detach;
+        size_t first = lo;
+        for (size_t i = lo; i < hi; ++i)
+            if (c->gap_m[i] + bound * c->delta0_m[i] < c->gap_m[first] + bound * c->delta0_m[first])
+                first = i;
+        double U = INFINITY;
+        if (isfinite(bound) && solve_path(c, 0, first, -INFINITY) == MFT_OK) {
+            take_summary(c, 0, first);
+            U = c->release_m[first];
+        }
+#pragma omp parallel for schedule(dynamic, 4)
+        for (long li = (long)lo; li < (long)hi; ++li) {
+            const size_t i = (size_t)li;
+            if (isfinite(U) &&
+                c->gap_m[i] + (bound - LAST_RELEASE_MARGIN) * c->delta0_m[i] > U)
+                continue;
+            const int t = thread_index();
+            if (solve_path(c, t, i, -INFINITY) != MFT_OK) continue; /* reported later */
+            take_summary(c, t, i);
+            double *slot = &c->scalars[i / c->block_size - c->block_first];
+#pragma omp critical(mft_contact_last_release)
+            *slot = fmin(*slot, c->release_m[i]);
+        }
+    }
+    const double *ends = gather_block_values(c, c->scalars);
+    double end = c->loading.delta_max_m;
+    for (size_t blk = 0; blk < c->blocks; ++blk) end = fmin(end, ends[blk]);
+    return end;
+}
+
+/* The unloading's samples: uniform in Δ from Δ_max to the last release, plus every elastic
+ * release while there are no more releases than samples (beyond that each jump is a small
+ * fraction of the total, and sampling every release would cost O(N²)); their number. */
+static int compare_desc(const void *pa, const void *pb);
+static size_t unloading_samples(mft_contact *c, double delta_end, int release_samples) {
+    const double delta_max = c->loading.delta_max_m;
+    const size_t P = c->curve_points;
+    size_t m = 0;
+    for (size_t j = 0; j < P; ++j)
+        c->sample_m[m++] = j + 1 == P ? delta_end
+                                      : delta_max - (delta_max - delta_end) * (double)j /
+                                                        (double)(P - 1);
+    if (release_samples)
+        for (size_t i = 0; i < c->active; ++i) c->sample_m[m++] = c->release_m[i];
+    qsort(c->sample_m, m, sizeof(double), compare_desc);
+    return m;
+}
+
+/* The lowest sample (the first of equals): the pull-off's bracket is its two neighbours. */
+static size_t lowest_sample(const totals *ts, size_t m) {
+    size_t j = 0;
+    for (size_t k = 1; k < m; ++k)
+        if (ts[k].F < ts[j].F) j = k;
+    return j;
+}
+
+/* Streamed paths, this part's blocks one after the other: each block's paths are integrated
+ * into the (emptied) stores and its samples summed, on the grid of the last release found by
+ * last_release. The releases, works and steps of every contact are kept. */
+static void stream_blocks(mft_contact *c, size_t m, path_round *pr, mft_error *err) {
+    for (size_t lb = 0; lb < own_blocks(c); ++lb) {
+        size_t lo, hi;
+        block_range(c, lb, c->active, &lo, &hi);
+        for (int t = 0; t < c->threads; ++t) c->stores[t].count = 0;
+        integrate_paths(c, lo, hi, pr, err);
+        if (pr->stop || pr->failed_at != SIZE_MAX) return;
+        sample_partials(c, BRANCH_VISCOELASTIC, c->sample_m, m, lb, lb + 1);
+    }
+}
+
+/* Streamed paths near the pull-off: every contact still attached at hi_m is integrated again
+ * down to lo_m, and only its nodes around [lo_m, hi_m] are kept (a few per contact). */
+static void keep_bracket(mft_contact *c, double lo_m, double hi_m, path_round *pr,
+                         mft_error *err) {
+    size_t lo, hi;
+    own_active(c, &lo, &hi);
+    for (int t = 0; t < c->threads; ++t) c->stores[t].count = 0;
+#pragma omp parallel for schedule(dynamic, 4)
+    for (long li = (long)lo; li < (long)hi; ++li) {
+        const size_t i = (size_t)li;
+        const int t = thread_index();
+        c->path_count[i] = 0;
+        if (path_round_stopping(pr)) continue;
+        if (!(c->release_m[i] < hi_m)) { /* never evaluated: only Δ > release counts */
+            path_round_count(c, pr, 1);
+            continue;
+        }
+        mft_status st = solve_path(c, t, i, (lo_m - c->gap_m[i]) / c->delta0_m[i]);
+        if (st == MFT_OK) {
+            const double top = (hi_m - c->gap_m[i]) / c->delta0_m[i];
+            mft__path_view v;
+            mft__muller_path_view(c->solvers[t], &v);
+            size_t k0 = 0;
+            while (k0 + 1 < v.count && v.d[k0 + 1] >= top) ++k0;
+            if (!store_path(c, t, i, c->solvers[t], k0)) st = MFT_ERR_NOMEM;
+        }
+        if (st != MFT_OK) {
+            path_round_fail(c, pr, i, st, t, err);
+            continue;
+        }
+        path_round_count(c, pr, 1);
+    }
+    c->bracket_lo_m = lo_m;
+    c->bracket_hi_m = hi_m;
+}
+
+static mft_status interrupted(const path_round *pr, mft_error *err) {
+    return mft__error_set(err, MFT_ERR_INTERRUPTED,
+                          "contact: unloading interrupted after %zu of %zu paths", pr->done,
+                          pr->total);
+}
+
+/* The viscoelastic unloading with streamed paths, up to the samples' totals and the pull-off's
+ * nodes (the kept paths' steps are in mft_contact_unload). */
+static mft_status unload_streamed(mft_contact *c, mft_unloading_result *r, double *delta_end,
+                                  size_t *m_out, mft_error *err) {
+    size_t lo, hi;
+    own_active(c, &lo, &hi);
+    path_round pr = path_round_start(2 * (hi - lo));
+    const double guess = last_release(c);
+    size_t m = unloading_samples(c, guess, 0);
+    stream_blocks(c, m, &pr, err);
+    if (pr.stop) return interrupted(&pr, err);
+    mft_status st = gather_failure(c, &pr, err);
+    if (st != MFT_OK) return st;
+    path_totals(c, r, delta_end);
+    if (*delta_end != guess) { /* the bound missed the last release: the grid again */
+        m = unloading_samples(c, *delta_end, 0);
+        stream_blocks(c, m, &pr, err);
+        if (pr.stop) return interrupted(&pr, err);
+    }
+    sample_sums(c, m, c->sample_totals);
+    /* the nodes around the lowest sample, for the pull-off's minimiser */
+    const size_t j = lowest_sample(c->sample_totals, m);
+    const double top = c->sample_m[j > 0 ? j - 1 : 0], bottom = c->sample_m[j + 1 < m ? j + 1 : j];
+    pr.failed_at = SIZE_MAX;
+    keep_bracket(c, bottom, top, &pr, err);
+    if (pr.stop) return interrupted(&pr, err);
+    if ((st = gather_failure(c, &pr, err)) != MFT_OK) return st;
+    if (c->progress != NULL) (void)c->progress(pr.total, pr.total, c->progress_user);
+    *m_out = m;
+    return MFT_OK;
 }
 
 typedef struct {
@@ -873,125 +1236,36 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
 
     const size_t mine = own_blocks(c);
     double delta_end = delta_max;
+    /* samples: see unloading_samples */
+    const int release_samples = !visco && c->active <= c->curve_points;
+    size_t m = 0;
+    int sampled = 0;
+    c->streamed = 0;
     if (visco) {
         /* contacts are independent: solved in parallel (this part's own), each into its own
          * slot, and summed in index order afterwards so the result does not depend on the
-         * thread count */
+         * thread count; the decision to stream depends only on numbers every part shares */
         for (int t = 0; t < c->threads; ++t) c->stores[t].count = 0;
         c->beta = beta; /* the paths' law, for their dense output (path_of) */
         c->tol = tol;
-        size_t own_lo = 0, own_hi = 0, unused, failed_at = SIZE_MAX;
-        if (mine > 0) {
-            block_range(c, 0, c->active, &own_lo, &unused);
-            block_range(c, mine - 1, c->active, &unused, &own_hi);
+        c->streamed = (double)c->active * PATH_NODES_NOMINAL * 2.0 * sizeof(double) >
+                      (double)c->path_budget;
+        if (c->streamed) {
+            const mft_status st = unload_streamed(c, &r, &delta_end, &m, err);
+            if (st != MFT_OK) return st;
+            sampled = 1;
+        } else {
+            size_t lo, hi;
+            own_active(c, &lo, &hi);
+            path_round pr = path_round_start(hi - lo);
+            integrate_paths(c, lo, hi, &pr, err);
+            if (pr.stop) return interrupted(&pr, err);
+            if (c->progress != NULL && pr.failed_at == SIZE_MAX) /* the end: no stop then */
+                (void)c->progress(pr.total, pr.total, c->progress_user);
+            const mft_status st = gather_failure(c, &pr, err);
+            if (st != MFT_OK) return st;
+            path_totals(c, &r, &delta_end);
         }
-        mft_status failed_status = MFT_OK;
-        const long lo = (long)own_lo, hi = (long)own_hi;
-        /* progress: paths done (all threads count), reported about every 1 % */
-        const size_t n_paths = own_hi - own_lo, report_every = n_paths / 100 + 1;
-        size_t paths_done = 0, next_report = report_every;
-        int stop = 0;
-#pragma omp parallel for schedule(dynamic, 4)
-        for (long li = lo; li < hi; ++li) {
-            const size_t i = (size_t)li;
-#ifdef _OPENMP
-            const int t = omp_get_thread_num();
-#else
-            const int t = 0;
-#endif
-            int stopping;
-#pragma omp atomic read
-            stopping = stop;
-            if (stopping) continue;
-            const double K = mft_muller_K(&c->material, c->radius_m[i], beta);
-            const double d_bar = (delta_max - c->gap_m[i]) / c->delta0_m[i];
-            mft_status st = mft_muller_path_solve(c->solvers[t], c->material.gent_schultz_n, K,
-                                                  c->a_max_bar[i], d_bar, tol);
-            if (st == MFT_OK && !store_path(c, t, i, c->solvers[t])) st = MFT_ERR_NOMEM;
-            if (st != MFT_OK) {
-#pragma omp critical(mft_contact_failure)
-                if (i < failed_at) { /* report the first failing contact, whatever the order */
-                    failed_at = i;
-                    failed_status = st;
-                    mft__error_set(err, st, "contact: asperity at gap %g m: %s", c->gap_m[i],
-                                   st == MFT_ERR_NOMEM ? "out of memory for its path"
-                                                       : mft_muller_path_error(c->solvers[t]));
-                }
-                continue;
-            }
-            const mft_muller_summary *s = mft_muller_path_summary(c->solvers[t]);
-            c->release_m[i] = c->gap_m[i] + s->delta_bar_detach * c->delta0_m[i];
-            c->path_work_bar[i] = s->work_bar;
-            c->path_steps[i] = s->steps;
-            if (c->progress != NULL) {
-                size_t done_now, due;
-#pragma omp atomic capture
-                done_now = ++paths_done;
-#pragma omp atomic read
-                due = next_report;
-                if (done_now >= due && done_now < n_paths) {
-                    /* whichever thread crosses the mark reports, one at a time */
-#pragma omp critical(mft_contact_progress)
-                    {
-#pragma omp atomic read
-                        due = next_report;
-                        if (done_now >= due) {
-#pragma omp atomic write
-                            next_report = done_now + report_every;
-                            if (c->progress(done_now, n_paths, c->progress_user) != 0) {
-#pragma omp atomic write
-                                stop = 1;
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        if (stop)
-            return mft__error_set(err, MFT_ERR_INTERRUPTED,
-                                  "contact: unloading interrupted after %zu of %zu paths",
-                                  paths_done, n_paths);
-        if (c->progress != NULL && failed_status == MFT_OK)
-            (void)c->progress(n_paths, n_paths, c->progress_user); /* the end: no stop then */
-        /* every part learns of the first failure, by block: (index + 1)·16 − status */
-        for (size_t lb = 0; lb < mine; ++lb) {
-            size_t b_lo, b_hi;
-            block_range(c, lb, c->active, &b_lo, &b_hi);
-            c->partials[lb] = failed_at >= b_lo && failed_at < b_hi
-                                  ? (double)(failed_at + 1) * 16.0 - (double)failed_status
-                                  : 0.0;
-        }
-        const double *failures = gather_block_values(c, c->partials);
-        for (size_t blk = 0; blk < c->blocks; ++blk) {
-            if (failures[blk] == 0.0) continue;
-            if (blk >= c->block_first && blk < c->block_end) return failed_status; /* in err */
-            const size_t code = (size_t)failures[blk];
-            const size_t i = code / 16 - 1;
-            const mft_status st = (mft_status)(-(int)(code % 16));
-            return mft__error_set(err, st, "contact: asperity at gap %g m failed in another "
-                                           "part of the split cycle (%s)",
-                                  c->gap_m[i], mft_strerror(st));
-        }
-        double *v = c->partials; /* per own block: work, steps, last release */
-        for (size_t lb = 0; lb < mine; ++lb) {
-            size_t b_lo, b_hi;
-            block_range(c, lb, c->active, &b_lo, &b_hi);
-            double W = 0.0, steps = 0.0, end = INFINITY;
-            for (size_t i = b_lo; i < b_hi; ++i) {
-                W += c->F0_N[i] * c->delta0_m[i] * c->path_work_bar[i];
-                steps += (double)c->path_steps[i];
-                end = fmin(end, c->release_m[i]);
-            }
-            v[2 * lb] = W;
-            v[2 * lb + 1] = steps;
-            c->reduced[lb] = end;
-        }
-        double sums[2];
-        sum_blocks(c, v, 2, sums);
-        r.work_J = sums[0];
-        r.integration_steps = (size_t)sums[1];
-        const double *ends = gather_block_values(c, c->reduced);
-        for (size_t blk = 0; blk < c->blocks; ++blk) delta_end = fmin(delta_end, ends[blk]);
     } else {
         /* releases are closed form: every part knows all of them */
         for (size_t i = 0; i < c->active; ++i) {
@@ -1013,24 +1287,12 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
     r.delta_at_release_m = delta_end;
     r.hysteresis_J = c->loading.work_J - r.work_J;
     c->mode = mode;
-    c->unloaded = 1;
 
-    /* samples: uniform in Δ from Δ_max to the last release, plus every elastic release while
-     * there are no more releases than samples (beyond that each jump is a small fraction of the
-     * total, and sampling every release would cost O(N²)) */
-    const int release_samples = !visco && c->active <= c->curve_points;
-    const size_t P = c->curve_points;
-    size_t m = 0;
-    for (size_t j = 0; j < P; ++j) {
-        c->sample_m[m++] = j + 1 == P ? delta_end
-                                      : delta_max - (delta_max - delta_end) * (double)j /
-                                                        (double)(P - 1);
+    if (!sampled) {
+        m = unloading_samples(c, delta_end, release_samples);
+        totals_at_samples(c, b, c->sample_m, m, c->sample_totals);
     }
-    if (release_samples)
-        for (size_t i = 0; i < c->active; ++i) c->sample_m[m++] = c->release_m[i];
-    qsort(c->sample_m, m, sizeof(double), compare_desc);
-
-    totals_at_samples(c, b, c->sample_m, m, c->sample_totals);
+    c->unloaded = 1;
     gsl_error_handler_t *old = gsl_set_error_handler_off();
     double F_min, x_min;
     locate_pull_off(c, b, c->sample_m, c->sample_totals, m, release_samples, &F_min, &x_min);
@@ -1096,10 +1358,43 @@ mft_curve mft_contact_unloading_curve(const mft_contact *c) {
     return c->unloaded ? curve_view(&c->unload_curve) : (mft_curve){0};
 }
 
+/* Streamed paths, an approach outside the kept nodes: every contact still attached at delta_m
+ * has its path integrated again down to it (the same nodes, so the same bits as kept paths). */
+static double streamed_load_N(const mft_contact *c, double delta_m) {
+    const long blocks = (long)own_blocks(c);
+#pragma omp parallel for schedule(dynamic, 1)
+    for (long lb = 0; lb < blocks; ++lb) {
+        size_t lo, hi;
+        block_range(c, (size_t)lb, c->active, &lo, &hi);
+        const int t = thread_index();
+        totals tot = {0.0, 0.0, 0.0, 0};
+        for (size_t i = lo; i < hi; ++i) {
+            if (!(delta_m > c->release_m[i])) continue;
+            const double d_bar = (delta_m - c->gap_m[i]) / c->delta0_m[i];
+            if (solve_path(c, t, i, d_bar) != MFT_OK) {
+                tot.F = NAN;
+                continue;
+            }
+            mft__path_view v;
+            mft__muller_path_view(c->solvers[t], &v);
+            const double a_bar = mft__path_view_a_bar(&v, d_bar);
+            if (a_bar > 0.0) add_contact(c, i, a_bar, d_bar, &tot);
+        }
+        totals_to_vector(tot, c->partials + 4 * lb);
+    }
+    double sum[4];
+    sum_blocks(c, c->partials, 4, sum);
+    return sum[0];
+}
+
 double mft_contact_unloading_load_N(const mft_contact *c, double delta_m) {
     if (!c->unloaded) return NAN;
-    return totals_at(c, c->mode == MFT_UNLOADING_VISCOELASTIC ? BRANCH_VISCOELASTIC
-                                                              : BRANCH_ELASTIC,
-                     delta_m, c->count)
-        .F;
+    const int visco = c->mode == MFT_UNLOADING_VISCOELASTIC;
+    if (visco && c->streamed && !(delta_m >= c->bracket_lo_m && delta_m <= c->bracket_hi_m))
+        return streamed_load_N(c, delta_m);
+    return totals_at(c, visco ? BRANCH_VISCOELASTIC : BRANCH_ELASTIC, delta_m, c->count).F;
+}
+
+void mft_contact_set_path_budget(mft_contact *c, size_t bytes) {
+    if (c != NULL) c->path_budget = bytes;
 }

@@ -775,6 +775,7 @@ static mft_status compute_unit(const mft_study *st, size_t unit, const mft_conta
     }
     if (parts == NULL) mft_contact_set_progress(contact, st->opts.path_progress,
                                                 st->opts.path_progress_user);
+    if (st->opts.path_memory_given) mft_contact_set_path_budget(contact, st->opts.path_memory_bytes);
     mft_loading_result L;
     mft_probe_result probe = {0};
     if ((status = mft_contact_load(contact, sc->protocol.max_load_N[i], &L, err)) != MFT_OK)

@@ -183,6 +183,12 @@ static void test_run_rough_scenario(void **state) {
     assert_int_equal(run_env("OMP_NUM_THREADS=2", args, out, sizeof out), 0);
     snprintf(args, sizeof args, "diff -r '%s/t1' '%s/t2' >/dev/null", support_tmp, support_tmp);
     assert_int_equal(system(args), 0);
+    /* and with the Muller paths streamed instead of kept */
+    snprintf(args, sizeof args, "run examples/paper/sigma5.ini %s --path-memory 0 -o '%s/t3'",
+             shrink, support_tmp);
+    assert_int_equal(run_mft(args, out, sizeof out), 0);
+    snprintf(args, sizeof args, "diff -r '%s/t1' '%s/t3' >/dev/null", support_tmp, support_tmp);
+    assert_int_equal(system(args), 0);
 
     snprintf(path, sizeof path, "%s/t1/summary.json", support_tmp);
     char *text = support_read_file(path);

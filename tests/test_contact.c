@@ -526,40 +526,44 @@ static int log_progress(size_t done, size_t total, void *user) {
 }
 
 /* The viscoelastic unloading reports its paths (increasing, about every 1 %, the last call at
- * the total); a non-zero return stops it with MFT_ERR_INTERRUPTED, and the loaded state stays:
+ * the total: the contacts, twice them when the paths are streamed and integrated again near the
+ * pull-off); a non-zero return stops it with MFT_ERR_INTERRUPTED, and the loaded state stays:
  * the next unloading gives the uninterrupted result. */
 static void test_unloading_progress_and_stop(void **state) {
     (void)state;
     mft_surface *s = paper_random(6e-3, 5);
     mft_error err = {0};
     const double beta = mft_beta_from_velocity(&PAPER, 2e-6, V_FACTOR);
-    mft_contact *c = mft_contact_create(s, &PAPER, R_LENS, 300, &err);
-    mft_loading_result L;
-    assert_int_equal(mft_contact_load(c, F_MAX, &L, &err), MFT_OK);
-    mft_unloading_result ref, U;
-    assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &ref, &err),
-                     MFT_OK);
-    progress_log log = {.increasing = 1};
-    mft_contact_set_progress(c, log_progress, &log);
-    assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &U, &err),
-                     MFT_OK);
-    assert_true(log.increasing);
-    assert_int_equal(log.total, L.contacts_at_max);
-    assert_int_equal(log.last_done, log.total);
-    assert_true(log.calls >= 50 && log.calls <= 102);
-    assert_true(U.pull_off_N == ref.pull_off_N && U.hysteresis_J == ref.hysteresis_J);
-    /* stop at a third */
-    log = (progress_log){.increasing = 1, .stop_at = L.contacts_at_max / 3};
-    assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &U, &err),
-                     MFT_ERR_INTERRUPTED);
-    support_check_contains(err.message, "interrupted after");
-    assert_true(log.last_done < log.total);
-    assert_int_equal(mft_contact_unloading_curve(c).count, 0);
-    mft_contact_set_progress(c, NULL, NULL);
-    assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &U, &err),
-                     MFT_OK);
-    assert_true(U.pull_off_N == ref.pull_off_N && U.hysteresis_J == ref.hysteresis_J);
-    mft_contact_free(c);
+    for (int streamed = 0; streamed < 2; ++streamed) {
+        mft_contact *c = mft_contact_create(s, &PAPER, R_LENS, 300, &err);
+        if (streamed) mft_contact_set_path_budget(c, 0);
+        mft_loading_result L;
+        assert_int_equal(mft_contact_load(c, F_MAX, &L, &err), MFT_OK);
+        mft_unloading_result ref, U;
+        assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &ref, &err),
+                         MFT_OK);
+        progress_log log = {.increasing = 1};
+        mft_contact_set_progress(c, log_progress, &log);
+        assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &U, &err),
+                         MFT_OK);
+        assert_true(log.increasing);
+        assert_int_equal(log.total, (streamed ? 2 : 1) * L.contacts_at_max);
+        assert_int_equal(log.last_done, log.total);
+        assert_true(log.calls >= 50 && log.calls <= 102);
+        assert_true(U.pull_off_N == ref.pull_off_N && U.hysteresis_J == ref.hysteresis_J);
+        /* stop at a third */
+        log = (progress_log){.increasing = 1, .stop_at = L.contacts_at_max / 3};
+        assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &U, &err),
+                         MFT_ERR_INTERRUPTED);
+        support_check_contains(err.message, "interrupted after");
+        assert_true(log.last_done < log.total);
+        assert_int_equal(mft_contact_unloading_curve(c).count, 0);
+        mft_contact_set_progress(c, NULL, NULL);
+        assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &U, &err),
+                         MFT_OK);
+        assert_true(U.pull_off_N == ref.pull_off_N && U.hysteresis_J == ref.hysteresis_J);
+        mft_contact_free(c);
+    }
     mft_surface_free(s);
 }
 
@@ -578,6 +582,7 @@ typedef struct {
 typedef struct {
     part_bus *bus;
     size_t part, block;
+    int streamed; /* Muller paths streamed (budget 0), not kept */
     const mft_surface *surface;
     mft_status status;
     mft_loading_result L;
@@ -620,6 +625,7 @@ static void *run_part(void *arg) {
     mft_contact *c = mft_contact_create_split(run->surface, &PAPER, R_LENS, 300, &split, &err);
     run->status = c ? MFT_OK : err.status;
     if (c == NULL) return NULL;
+    if (run->streamed) mft_contact_set_path_budget(c, 0);
     const double beta = mft_beta_from_velocity(&PAPER, 2e-6, V_FACTOR);
     if ((run->status = mft_contact_load(c, 4e-3, &run->L, &err)) == MFT_OK &&
         (run->status = mft_contact_probe(c, 2e-3, &run->probe, &err)) == MFT_OK) {
@@ -636,17 +642,23 @@ static void *run_part(void *arg) {
 }
 
 /* Runs the cycle in `parts` lockstep parts with blocks of `block` asperities. */
-static void run_split(const mft_surface *s, size_t parts, size_t block, part_run *runs) {
+static void run_split_paths(const mft_surface *s, size_t parts, size_t block, int streamed,
+                            part_run *runs) {
     part_bus bus = {.parts = parts};
     assert_int_equal(pthread_barrier_init(&bus.barrier, NULL, (unsigned)parts), 0);
     pthread_t threads[MAX_PARTS];
     for (size_t p = 0; p < parts; ++p) {
-        runs[p] = (part_run){.bus = &bus, .part = p, .block = block, .surface = s};
+        runs[p] = (part_run){
+            .bus = &bus, .part = p, .block = block, .streamed = streamed, .surface = s};
         assert_int_equal(pthread_create(&threads[p], NULL, run_part, &runs[p]), 0);
     }
     for (size_t p = 0; p < parts; ++p) pthread_join(threads[p], NULL);
     pthread_barrier_destroy(&bus.barrier);
     for (size_t p = 0; p < parts; ++p) assert_int_equal(runs[p].status, MFT_OK);
+}
+
+static void run_split(const mft_surface *s, size_t parts, size_t block, part_run *runs) {
+    run_split_paths(s, parts, block, 0, runs);
 }
 
 static void free_runs(part_run *runs, size_t parts) {
@@ -706,6 +718,62 @@ static void test_split_cycle_equals_unsplit(void **state) {
     mft_surface_free(s);
 }
 
+/* Streamed Muller paths (a block's paths at a time, then the pull-off's neighbourhood again)
+ * give the kept paths' results to the last bit: unsplit and split into 2 and 3 parts, with
+ * blocks of 64 so that a part streams several blocks; and the load anywhere on the branch
+ * (inside the kept neighbourhood and outside, where the paths are integrated again). */
+static void test_streamed_paths_equal_kept(void **state) {
+    (void)state;
+    mft_surface *s = paper_random(5e-3, 11);
+    part_run kept[1], whole[1], two[2], three[3];
+    run_split_paths(s, 1, 64, 0, kept);
+    run_split_paths(s, 1, 64, 1, whole);
+    run_split_paths(s, 2, 64, 1, two);
+    run_split_paths(s, 3, 64, 1, three);
+    assert_same_run(&whole[0], &kept[0]);
+    for (size_t p = 0; p < 2; ++p) assert_same_run(&two[p], &kept[0]);
+    for (size_t p = 0; p < 3; ++p) assert_same_run(&three[p], &kept[0]);
+    free_runs(kept, 1);
+    free_runs(whole, 1);
+    free_runs(two, 2);
+    free_runs(three, 3);
+    /* default blocks, three rates, and the load at points of the caller's choice */
+    mft_error err = {0};
+    mft_contact *k = mft_contact_create(s, &PAPER, R_LENS, 300, &err);
+    mft_contact *st = mft_contact_create(s, &PAPER, R_LENS, 300, &err);
+    mft_contact_set_path_budget(st, 0);
+    mft_loading_result Lk, Ls;
+    assert_int_equal(mft_contact_load(k, F_MAX, &Lk, &err), MFT_OK);
+    assert_int_equal(mft_contact_load(st, F_MAX, &Ls, &err), MFT_OK);
+    for (int v = 0; v < 3; ++v) {
+        const double beta = mft_beta_from_velocity(&PAPER, VELOCITIES[v], V_FACTOR);
+        mft_unloading_result Uk, Us;
+        assert_int_equal(mft_contact_unload(k, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &Uk, &err),
+                         MFT_OK);
+        assert_int_equal(mft_contact_unload(st, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &Us, &err),
+                         MFT_OK);
+        assert_memory_equal(&Uk, &Us, sizeof Uk);
+        const mft_curve ck = mft_contact_unloading_curve(k), cs = mft_contact_unloading_curve(st);
+        assert_int_equal(ck.count, cs.count);
+        assert_memory_equal(ck.force_N, cs.force_N, ck.count * sizeof(double));
+        assert_memory_equal(ck.area_m2, cs.area_m2, ck.count * sizeof(double));
+        size_t outside = 0;
+        for (int q = 0; q <= 40; ++q) {
+            const double x = Uk.delta_at_release_m +
+                             (Lk.delta_max_m - Uk.delta_at_release_m) * (q + 0.37) / 41.0;
+            const double Fk = mft_contact_unloading_load_N(k, x);
+            assert_true(Fk == mft_contact_unloading_load_N(st, x));
+            outside += fabs(x - Uk.delta_at_pull_off_m) > 0.1 * Lk.delta_max_m;
+        }
+        assert_true(outside > 20);
+        assert_true(mft_contact_unloading_load_N(k, Uk.delta_at_pull_off_m) ==
+                    mft_contact_unloading_load_N(st, Uk.delta_at_pull_off_m));
+    }
+    mft_contact_free(k);
+    mft_contact_free(st);
+    mft_surface_free(s);
+}
+
 static void test_split_bad_arguments(void **state) {
     (void)state;
     mft_surface *s = paper_random(1.5e-3, 3);
@@ -736,6 +804,7 @@ int main(void) {
         cmocka_unit_test(test_bad_calls),
         cmocka_unit_test(test_unloading_progress_and_stop),
         cmocka_unit_test(test_split_cycle_equals_unsplit),
+        cmocka_unit_test(test_streamed_paths_equal_kept),
         cmocka_unit_test(test_split_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -134,8 +134,9 @@ mft_status mft_contact_unload(mft_contact *contact, unsigned mode, double beta, 
 mft_curve mft_contact_loading_curve(const mft_contact *contact);
 mft_curve mft_contact_unloading_curve(const mft_contact *contact);
 
-/* Progress of a viscoelastic unloading, the long part of a large cycle: called with the
- * contacts whose Muller paths are done and their number (this part's, on a split cycle), from
+/* Progress of a viscoelastic unloading, the long part of a large cycle: called with the Muller
+ * path integrations done and their number (this part's contacts, on a split cycle; twice them
+ * when the paths are streamed, see mft_contact_set_path_budget), from
  * one thread at a time (any of the cycle's threads), about every 1 % and at the end; a non-zero return stops the unloading, which then
  * fails with MFT_ERR_INTERRUPTED (the loaded state stays: unload again or load anew). fn NULL:
  * none. On a split cycle every part would have to stop together: give it no progress. */
@@ -143,8 +144,20 @@ typedef int (*mft_contact_progress_fn)(size_t done, size_t total, void *user);
 void mft_contact_set_progress(mft_contact *contact, mft_contact_progress_fn fn, void *user);
 
 /* Total load [N] on the last unloading branch at approach delta_m (0 when no contact is left).
- * Lets a caller check the curve or the pull-off at points of its choice. */
+ * Lets a caller check the curve or the pull-off at points of its choice. With streamed paths
+ * (below) an approach outside the pull-off's neighbourhood integrates every path again. */
 double mft_contact_unloading_load_N(const mft_contact *contact, double delta_m);
+
+/* Memory for the Muller paths of a viscoelastic unloading. While the contacts at Δ_max times a
+ * nominal 256 nodes of 16 bytes fit in this many bytes, every path is kept whole; beyond, they
+ * are streamed: the last release is found first from a bound (only the few contacts that can
+ * release last are integrated), then each block of asperities has its paths integrated, its
+ * samples summed and its paths dropped, and at the end each path is integrated again only down
+ * to the pull-off's neighbourhood, whose nodes are kept for locating it. That costs a second,
+ * partial integration and leaves about 200 bytes per contact. Both ways give the same bits.
+ * Every part of a split cycle must be given the same budget. */
+#define MFT_CONTACT_PATH_BUDGET ((size_t)512 << 20)
+void mft_contact_set_path_budget(mft_contact *contact, size_t bytes);
 
 #ifdef __cplusplus
 }

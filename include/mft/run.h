@@ -44,12 +44,16 @@ typedef struct {
     void *progress_user;
     int resume;                /* keep the finished units of out_dir.resume, compute the rest */
     mft_progress_fn path_progress; /* may be NULL: called during each viscoelastic unloading
-                                * with the contacts whose Muller paths are done and their
-                                * number (mft_contact_set_progress); non-zero stops the run as
+                                * with the Muller path integrations done and their number
+                                * (mft_contact_set_progress); non-zero stops the run as
                                 * progress does. Not used for the parts of a split cycle; with
                                 * mft_study_compute_unit on several threads it is called from
                                 * each of them */
     void *path_progress_user;
+    size_t path_memory_bytes;  /* with path_memory_given: the Muller paths' budget of a cycle
+                                * (mft_contact_set_path_budget; 0: always streamed); else
+                                * MFT_CONTACT_PATH_BUDGET. The results do not depend on it */
+    int path_memory_given;
     size_t block_asperities;   /* asperities per summation block of a cycle (mft/contact.h);
                                 * 0: MFT_CONTACT_BLOCK_ASPERITIES. Results depend on it in the
                                 * last bits only; a cycle split over parts equals the unsplit
