@@ -114,6 +114,9 @@ check "split over 2 ranks: says so" contains "$tmp/p2.err" \
 check "split over 2 ranks: the serial run's files" same_tree "$tmp/p_serial" "$tmp/p2"
 mpi -n 3 "$MFT" run "${P[@]}" --split -q -o "$tmp/p3"
 check "split over 3 ranks on 2 cores: the serial run's files" same_tree "$tmp/p_serial" "$tmp/p3"
+mpi -n 2 "$MFT" run "${P[@]}" --split --path-memory 0 -q -o "$tmp/p2s"
+check "split over 2 ranks, Muller paths streamed: the serial run's files" \
+    same_tree "$tmp/p_serial" "$tmp/p2s"
 # a failing unit fails every rank together, with one message
 mpi -n 2 "$MFT" run "${L[@]}" --split -q -o "$tmp/pf" 2>"$tmp/pf.err"
 rc=$?
