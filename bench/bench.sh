@@ -1,20 +1,24 @@
 #!/usr/bin/env bash
-# bench/bench.sh [--reference] [--repeat R] [N...]: times full cycles on random patterns of N
+# bench/bench.sh [--reference] [--path-memory MIB] [--repeat R] [N...]: times full cycles on random patterns of N
 # caps under a nearly flat lens (R_L = 1000 m), loaded so that almost every cap touches
 # (F_max = 2e-4 N per cap): loading curve, elastic unloading and one viscoelastic unloading
 # (2 um/s), 1000-point curves, surfaces not written. Reports the median wall time of R runs,
 # the peak memory, micro-contacts per second and the pull-off and hysteresis (to compare
 # accuracy across versions). --reference runs the Muller paths at tolerance 1e-13 (the
-# accuracy baseline). Default N: 1000 10000 100000.
+# accuracy baseline); --path-memory is passed to mft run (0: the paths always streamed).
+# Default N: 1000 10000 100000. RSS/cap is the peak RSS over the caps (the asperity list
+# itself is 32 bytes a cap).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mft=${MFT:-build/mft}
 tol=""
+paths=""
 repeat=3
 sizes=()
 while [ $# -gt 0 ]; do
     case $1 in
     --reference) tol="--tolerance 1e-13"; shift ;;
+    --path-memory) paths="--path-memory $2"; shift 2 ;;
     --repeat) repeat=$2; shift 2 ;;
     *) sizes+=("$1"); shift ;;
     esac
@@ -22,8 +26,8 @@ done
 [ ${#sizes[@]} -gt 0 ] || sizes=(1000 10000 100000)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-printf '| caps | contacts | wall (s, median of %s) | peak RSS (MB) | contacts/s | pull-off elastic (N) | pull-off visco (N) | H visco (J) |\n' "$repeat"
-printf '|---|---|---|---|---|---|---|---|\n'
+printf '| caps | contacts | wall (s, median of %s) | peak RSS (MB) | RSS/cap (B) | contacts/s | pull-off elastic (N) | pull-off visco (N) | H visco (J) |\n' "$repeat"
+printf '|---|---|---|---|---|---|---|---|---|\n'
 for n in "${sizes[@]}"; do
     side=$(python3 -c "print(($n / 2e7) ** 0.5)")
     fmax=$(python3 -c "print(2e-4 * $n)")
@@ -55,7 +59,7 @@ INI
     times=()
     rss=0
     for ((r = 0; r < repeat; r++)); do
-        /usr/bin/time -f "%e %M" -o "$work/time" "$mft" run "$work/b.ini" -q --force $tol \
+        /usr/bin/time -f "%e %M" -o "$work/time" "$mft" run "$work/b.ini" -q --force $tol $paths \
             -o "$work/out" >/dev/null
         read -r t m <"$work/time"
         times+=("$t")
@@ -69,6 +73,6 @@ runs = d["runs"]
 el = [r for r in runs if r["unloading"] == "elastic"][0]
 ve = [r for r in runs if r["unloading"] == "viscoelastic"][0]
 c = el["contacts_at_max"]
-print(f"| {n} | {c} | {t:.2f} | {rss/1024:.0f} | {c/t:.3g} | {el['pull_off_N']:.12g} | {ve['pull_off_N']:.12g} | {ve['hysteresis_J']:.12g} |")
+print(f"| {n} | {c} | {t:.2f} | {rss/1024:.0f} | {rss*1024/n:.0f} | {c/t:.3g} | {el['pull_off_N']:.12g} | {ve['pull_off_N']:.12g} | {ve['hysteresis_J']:.12g} |")
 PY
 done
