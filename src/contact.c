@@ -1007,6 +1007,13 @@ static size_t lowest_sample(const totals *ts, size_t m) {
     return j;
 }
 
+/* The window searched for the viscoelastic pull-off: the lowest sample's two neighbours on
+ * either side (xs descending). Streamed paths keep their nodes over it. */
+static void pull_off_window(const double *xs, size_t m, size_t j, double *lo, double *hi) {
+    *lo = xs[j + 2 < m ? j + 2 : m - 1];
+    *hi = xs[j >= 2 ? j - 2 : 0];
+}
+
 /* Streamed paths, this part's blocks one after the other: each block's paths are integrated
  * into the (emptied) stores and its samples summed, on the grid of the last release found by
  * last_release. The releases, works and steps of every contact are kept. */
@@ -1084,8 +1091,8 @@ static mft_status unload_streamed(mft_contact *c, mft_unloading_result *r, doubl
     }
     sample_sums(c, m, c->sample_totals);
     /* the nodes around the lowest sample, for the pull-off's minimiser */
-    const size_t j = lowest_sample(c->sample_totals, m);
-    const double top = c->sample_m[j > 0 ? j - 1 : 0], bottom = c->sample_m[j + 1 < m ? j + 1 : j];
+    double bottom, top;
+    pull_off_window(c->sample_m, m, lowest_sample(c->sample_totals, m), &bottom, &top);
     pr.failed_at = SIZE_MAX;
     keep_bracket(c, bottom, top, &pr, err);
     if (pr.stop) return interrupted(&pr, err);
@@ -1110,20 +1117,98 @@ static int compare_desc(const void *pa, const void *pb) {
     return (a < b) - (a > b);
 }
 
+/* Brent's minimiser of the total on [lo, hi] from x inside, where the load is below both
+ * ends; *F_min and *x_min are lowered when it finds a lower point. */
+static void refine_by_brent(const mft_contact *c, enum branch b, double x, double F, double lo,
+                            double F_lo, double hi, double F_hi, double *F_min, double *x_min) {
+    if (!(F < F_lo && F < F_hi)) return;
+    unload_probe up = {c, b};
+    gsl_min_fminimizer *fm = gsl_min_fminimizer_alloc(gsl_min_fminimizer_brent);
+    if (fm == NULL) return;
+    gsl_function fn = {unload_force, &up};
+    if (gsl_min_fminimizer_set_with_values(fm, &fn, x, F, lo, F_lo, hi, F_hi) == GSL_SUCCESS) {
+        /* to 1e-6 of the bracket (two sample spacings) or 1e-7 of Δ: GSL's Brent cannot
+         * resolve steps below √ε·|Δ| (the old test, 1e-10 of Δ, was never met and ran 200
+         * iterations); near the minimum the load is flat, so the pull-off's error is of order
+         * F''·tol², below the integration tolerance */
+        const double x_tol = PULL_OFF_X_TOLERANCE * (hi - lo);
+        for (int it = 0; it < ROOT_MAX_ITER; ++it) {
+            if (gsl_min_fminimizer_iterate(fm) != GSL_SUCCESS) break;
+            if (gsl_min_test_interval(gsl_min_fminimizer_x_lower(fm),
+                                      gsl_min_fminimizer_x_upper(fm), x_tol,
+                                      PULL_OFF_X_RELATIVE) == GSL_SUCCESS)
+                break;
+        }
+        const double xm = gsl_min_fminimizer_x_minimum(fm), Fm = unload_force(xm, &up);
+        if (Fm < *F_min) {
+            *F_min = Fm;
+            *x_min = xm;
+        }
+    }
+    gsl_min_fminimizer_free(fm);
+}
+
+/* Releases of the viscoelastic branch in (lo, hi), over every part. */
+static size_t releases_between(const mft_contact *c, double lo, double hi) {
+    for (size_t lb = 0; lb < own_blocks(c); ++lb) {
+        size_t b_lo, b_hi, n = 0;
+        block_range(c, lb, c->active, &b_lo, &b_hi);
+        for (size_t i = b_lo; i < b_hi; ++i) n += c->release_m[i] > lo && c->release_m[i] < hi;
+        c->scalars[lb] = (double)n;
+    }
+    double n;
+    sum_blocks(c, c->scalars, 1, &n);
+    return (size_t)n;
+}
+
+/* Viscoelastic pull-off. Each contact's load goes to zero at its release with an infinite slope
+ * (ā ∝ u^(n/(n+1)) at distance u), so between samples the total is a sawtooth, a tooth per
+ * release: at 10⁴ contacts teeth of ~5e-5 of the total, a few per nm, where the samples are
+ * 18 nm apart. Brent's minimiser alone settles in one tooth, not the deepest (it missed the
+ * pull-off by 8e-5 on the 10⁴-cap benchmark). So over the window around the lowest sample the
+ * total is evaluated on a grid with ~4 points per release inside (VISCO_GRID_MAX at most,
+ * zooming onto the lowest point while the releases are too many for one grid), and Brent
+ * refines the lowest grid cell. */
+#define VISCO_GRID_MAX 257
+static void locate_viscoelastic(const mft_contact *c, const double *xs, size_t m, size_t j,
+                                double *F_min, double *x_min) {
+    size_t cap = c->sample_capacity > PULL_OFF_ZOOM + 1 ? c->sample_capacity : PULL_OFF_ZOOM + 1;
+    if (cap > VISCO_GRID_MAX) cap = VISCO_GRID_MAX;
+    double gx[VISCO_GRID_MAX], lo, hi;
+    totals gt[VISCO_GRID_MAX];
+    pull_off_window(xs, m, j, &lo, &hi);
+    size_t M = 0, k = 0;
+    for (int level = 0; level < 64 && hi > lo; ++level) {
+        const size_t want = 4 * releases_between(c, lo, hi) + 9;
+        M = want < PULL_OFF_ZOOM + 1 ? PULL_OFF_ZOOM + 1 : want;
+        if (M > cap) M = cap;
+        for (size_t q = 0; q < M; ++q)
+            gx[q] = q + 1 == M ? lo : hi - (hi - lo) * (double)q / (double)(M - 1);
+        totals_at_samples(c, BRANCH_VISCOELASTIC, gx, M, gt);
+        k = 0;
+        for (size_t q = 1; q < M; ++q)
+            if (gt[q].F < gt[k].F) k = q;
+        if (gt[k].F < *F_min) {
+            *F_min = gt[k].F;
+            *x_min = gx[k];
+        }
+        if (want <= M) break;
+        lo = gx[k + 1 < M ? k + 1 : M - 1];
+        hi = gx[k > 0 ? k - 1 : 0];
+    }
+    if (M >= 3 && k > 0 && k + 1 < M)
+        refine_by_brent(c, BRANCH_VISCOELASTIC, gx[k], gt[k].F, gx[k + 1], gt[k + 1].F,
+                        gx[k - 1], gt[k - 1].F, F_min, x_min);
+}
+
 /* Pull-off: the lowest sample brackets the minimum with its neighbours; Brent's minimiser
  * refines it on the continuous total (for elastic unloading a bracket never contains a release,
  * since releases are samples themselves). */
 static void locate_pull_off(const mft_contact *c, enum branch b, const double *xs,
                             const totals *ts, size_t m, int release_samples, double *F_min,
                             double *x_min) {
-    size_t j = 0;
-    unload_probe up = {c, b};
-    double best = INFINITY;
-    for (size_t k = 0; k < m; ++k)
-        if (ts[k].F < best) {
-            best = ts[k].F;
-            j = k;
-        }
+    const size_t j = lowest_sample(ts, m);
+    const double best = ts[j].F;
     *F_min = best;
     *x_min = xs[j];
     if (b == BRANCH_ELASTIC && !release_samples) {
@@ -1181,6 +1266,10 @@ static void locate_pull_off(const mft_contact *c, enum branch b, const double *x
             }
         }
     }
+    if (b == BRANCH_VISCOELASTIC) {
+        locate_viscoelastic(c, xs, m, j, F_min, x_min);
+        return;
+    }
     if (j == 0 || j + 1 >= m) return;
     /* xs descending: bracket [xs[j+1], xs[j-1]] around xs[j] */
     const double lo = xs[j + 1], hi = xs[j - 1];
@@ -1190,31 +1279,7 @@ static void locate_pull_off(const mft_contact *c, enum branch b, const double *x
         for (size_t i = 0; i < c->active; ++i)
             if (c->release_m[i] > lo && c->release_m[i] <= xs[j]) return;
     }
-    if (!(best < F_lo && best < F_hi)) return;
-    gsl_min_fminimizer *fm = gsl_min_fminimizer_alloc(gsl_min_fminimizer_brent);
-    if (fm == NULL) return;
-    gsl_function fn = {unload_force, &up};
-    if (gsl_min_fminimizer_set_with_values(fm, &fn, xs[j], best, lo, F_lo, hi, F_hi) ==
-        GSL_SUCCESS) {
-        /* to 1e-6 of the bracket (two sample spacings) or 1e-7 of Δ: GSL's Brent cannot
-         * resolve steps below √ε·|Δ| (the old test, 1e-10 of Δ, was never met and ran 200
-         * iterations); near the minimum the load is flat, so the pull-off's error is of order
-         * F''·tol², below the integration tolerance */
-        const double x_tol = PULL_OFF_X_TOLERANCE * (hi - lo);
-        for (int it = 0; it < ROOT_MAX_ITER; ++it) {
-            if (gsl_min_fminimizer_iterate(fm) != GSL_SUCCESS) break;
-            if (gsl_min_test_interval(gsl_min_fminimizer_x_lower(fm),
-                                      gsl_min_fminimizer_x_upper(fm), x_tol,
-                                      PULL_OFF_X_RELATIVE) == GSL_SUCCESS)
-                break;
-        }
-        const double x = gsl_min_fminimizer_x_minimum(fm), F = unload_force(x, &up);
-        if (F < *F_min) {
-            *F_min = F;
-            *x_min = x;
-        }
-    }
-    gsl_min_fminimizer_free(fm);
+    refine_by_brent(c, b, xs[j], best, lo, F_lo, hi, F_hi, F_min, x_min);
 }
 
 mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double tol,

@@ -371,6 +371,40 @@ static int by_gap(const void *x, const void *y) {
     return (a > b) - (a < b);
 }
 
+/* Between samples the viscoelastic total is a sawtooth (each contact's load vanishes at its
+ * release with an infinite slope): on this nearly flat lens with 3000 caps the teeth are ~1e-5
+ * of the pull-off, a few per nm, and the samples ~18 nm apart. The located pull-off must be at
+ * least as tensile as the total anywhere on fine grids around it (Brent alone settled in a
+ * shallower tooth, 7e-5 less tensile). */
+static void test_viscoelastic_pull_off_in_the_sawtooth(void **state) {
+    (void)state;
+    const mft_surface_spec spec = {MFT_SURFACE_RANDOM, sqrt(3000 / 2e7), 2e7, 40e-6, 2e-6,
+                                   100e-6, 110e-6, NULL};
+    mft_error err = {0};
+    mft_surface *s = mft_surface_generate(&spec, 1000.0, 1, &err);
+    assert_non_null(s);
+    mft_contact *c = mft_contact_create(s, &PAPER, 1000.0, 1000, &err);
+    mft_loading_result L;
+    assert_int_equal(mft_contact_load(c, 0.6, &L, &err), MFT_OK);
+    const double beta = mft_beta_from_velocity(&PAPER, 2e-6, V_FACTOR);
+    mft_unloading_result U;
+    assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &U, &err),
+                     MFT_OK);
+    const double widths[] = {4e-8, 1e-6};
+    for (int w = 0; w < 2; ++w) {
+        double F_grid = INFINITY;
+        for (int j = 0; j <= 4000; ++j) {
+            const double x = U.delta_at_pull_off_m + widths[w] * (2.0 * j / 4000.0 - 1.0);
+            F_grid = fmin(F_grid, mft_contact_unloading_load_N(c, x));
+        }
+        assert_true(U.pull_off_N >= -F_grid * (1.0 - 1e-12));
+    }
+    support_assert_rel(-mft_contact_unloading_load_N(c, U.delta_at_pull_off_m), U.pull_off_N,
+                       1e-12, "load at the pull-off approach");
+    mft_contact_free(c);
+    mft_surface_free(s);
+}
+
 static void test_first_crossing_of_max_load(void **state) {
     (void)state;
     /* a small lens so the contacts come one by one with visible jumps */
@@ -801,6 +835,7 @@ int main(void) {
         cmocka_unit_test(test_rough_results_converge),
         cmocka_unit_test(test_elastic_pull_off_without_release_samples),
         cmocka_unit_test(test_first_crossing_of_max_load),
+        cmocka_unit_test(test_viscoelastic_pull_off_in_the_sawtooth),
         cmocka_unit_test(test_bad_calls),
         cmocka_unit_test(test_unloading_progress_and_stop),
         cmocka_unit_test(test_split_cycle_equals_unsplit),
