@@ -771,6 +771,15 @@ static void test_streamed_paths_equal_kept(void **state) {
     free_runs(whole, 1);
     free_runs(two, 2);
     free_runs(three, 3);
+    /* more parts than blocks: the parts that own nothing follow the streamed collectives too */
+    mft_surface *small = paper_random(1.5e-3, 3);
+    part_run tiny_kept[1], tiny[3];
+    run_split_paths(small, 1, 64, 0, tiny_kept);
+    run_split_paths(small, 3, 64, 1, tiny);
+    for (size_t p = 0; p < 3; ++p) assert_same_run(&tiny[p], &tiny_kept[0]);
+    free_runs(tiny_kept, 1);
+    free_runs(tiny, 3);
+    mft_surface_free(small);
     /* default blocks, three rates, and the load at points of the caller's choice */
     mft_error err = {0};
     mft_contact *k = mft_contact_create(s, &PAPER, R_LENS, 300, &err);
