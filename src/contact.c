@@ -478,7 +478,7 @@ static void sample_partials(const mft_contact *c, enum branch b, const double *x
         size_t lo, hi;
         block_range(c, lb, n, &lo, &hi);
         for (size_t i = lo; i < hi; ++i) {
-            double a_prev = 0.0;
+            double s1 = 0.0, s2 = 0.0; /* the JKR branch's last two s = ā^(1/2) */
             mft__path_cursor cursor = {0};
             mft__path_view v = {0};
             if (b == BRANCH_VISCOELASTIC) v = path_of(c, i);
@@ -495,13 +495,17 @@ static void sample_partials(const mft_contact *c, enum branch b, const double *x
                     if (!(x > c->release_m[i])) continue;
                     d_bar = (x - c->gap_m[i]) / c->delta0_m[i];
                 }
-                if (b == BRANCH_VISCOELASTIC)
+                if (b == BRANCH_VISCOELASTIC) {
                     a_bar = mft__path_view_a_bar_at(&v, d_bar, &cursor);
-                else
-                    a_bar = a_prev > 0.0 ? mft__jkr_a_bar_from_delta_bar_near(d_bar, a_prev)
-                                         : mft_jkr_a_bar_from_delta_bar(d_bar);
+                } else {
+                    /* samples are evenly spaced: extrapolate s linearly from the last two */
+                    const double s = mft__jkr_s_from_delta_bar_near(
+                        d_bar, s2 > 0.0 ? 2.0 * s1 - s2 : s1);
+                    a_bar = s * s;
+                    s2 = s1;
+                    s1 = s;
+                }
                 if (!(a_bar > 0.0)) continue;
-                a_prev = a_bar;
                 add_contact(c, i, a_bar, d_bar, &acc[j - j0]);
             }
         }

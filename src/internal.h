@@ -80,9 +80,10 @@ typedef struct {
 double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
                                mft__path_cursor *cursor);
 
-/* Stable-branch ā for δ̄ >= δ̄_c like mft_jkr_a_bar_from_delta_bar, from a guess (a previous
- * ā of a monotone sequence): two or three Newton steps instead of six or more. */
-double mft__jkr_a_bar_from_delta_bar_near(double delta_bar, double a_guess);
+/* Stable-branch s = ā^(1/2) for δ̄ >= δ̄_c (ā = s², as mft_jkr_a_bar_from_delta_bar), from a
+ * guess of s: the previous root of a monotone sequence, or better its linear extrapolation
+ * from the two previous ones (one or two Newton steps instead of six or more). */
+double mft__jkr_s_from_delta_bar_near(double delta_bar, double s_guess);
 
 /* ---- output helpers (src/output.c) ---- */
 

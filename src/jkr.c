@@ -41,7 +41,8 @@ double mft_jkr_equilibrium_load_bar(double a_bar) {
 #define FIXED_GRIP_S 0.5503212081491045
 
 /* Newton on f(s) = 3s⁴ − 2s − δ̄ from s above the root: f is increasing and convex on
- * [s_c, ∞), so the iterates decrease monotonically onto the root without overshoot. */
+ * [s_c, ∞), so the iterates decrease monotonically onto the root without overshoot. Returns
+ * the root s (ā = s²). */
 static double newton_from_above(double s, double delta_bar, double s_c) {
     for (int it = 0; it < 200; ++it) {
         const double s2 = s * s;
@@ -60,7 +61,7 @@ static double newton_from_above(double s, double delta_bar, double s_c) {
          * iteration that would only confirm it */
         if (18.0 * s2 * step * step <= 0.25 * DBL_EPSILON * s * df) break;
     }
-    return s * s;
+    return s;
 }
 
 /* A starting point above the root of 3s⁴ − 2s = δ̄. For δ̄ >= 1 the asymptotic root
@@ -73,16 +74,21 @@ static double start_above(double delta_bar) {
     return s0 + 1.0 / (6.0 * s0 * s0);
 }
 
-double mft_jkr_a_bar_from_delta_bar(double delta_bar) {
+static double s_from_delta_bar(double delta_bar) {
     if (!isfinite(delta_bar) || delta_bar < MFT_JKR_D_FIXED_GRIP) return NAN;
     return newton_from_above(start_above(delta_bar), delta_bar, FIXED_GRIP_S);
 }
 
-double mft__jkr_a_bar_from_delta_bar_near(double delta_bar, double a_guess) {
-    double s = sqrt(a_guess);
+double mft_jkr_a_bar_from_delta_bar(double delta_bar) {
+    const double s = s_from_delta_bar(delta_bar);
+    return s * s;
+}
+
+double mft__jkr_s_from_delta_bar_near(double delta_bar, double s_guess) {
+    double s = s_guess;
     if (!(s > FIXED_GRIP_S * (1.0 + 1e-3)) || !(delta_bar >= MFT_JKR_D_FIXED_GRIP) ||
         !isfinite(delta_bar))
-        return mft_jkr_a_bar_from_delta_bar(delta_bar);
+        return s_from_delta_bar(delta_bar);
     const double f = 3.0 * s * s * s * s - 2.0 * s - delta_bar;
     /* from below, one Newton step lands above the root (the tangent of a convex function lies
      * below it) */
