@@ -106,6 +106,9 @@ install(FILES ${PROJECT_BINARY_DIR}/mft.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/p
 add_executable(bench_path_merge EXCLUDE_FROM_ALL bench/path_merge.c)
 target_compile_options(bench_path_merge PRIVATE ${MFT_WARNINGS})
 target_link_libraries(bench_path_merge PRIVATE mft_static)
+add_executable(bench_phases EXCLUDE_FROM_ALL bench/phases.c)
+target_compile_options(bench_phases PRIVATE ${MFT_WARNINGS})
+target_link_libraries(bench_phases PRIVATE mft_static)
 
 if(MFT_BUILD_TESTS)
   enable_testing()

@@ -1,0 +1,73 @@
+/* bench/phases.c: wall time of each phase of one cycle (docs/performance.md, "Where the time
+ * goes now").
+ *
+ * Usage: bench_phases SCENARIO SURFACE.csv [--streamed]
+ * Loads the lens on the asperities of SURFACE.csv with the scenario's material, lens, first
+ * max_load and curve points, then unloads elastically and viscoelastically at the scenario's
+ * first velocity (its velocity factor) and prints the seconds of each phase and the pull-offs.
+ * --streamed streams the Muller paths (path budget 0) instead of keeping them. For the
+ * benchmark's 10^5 caps: bench.sh's scenario (bench/bench.sh), its surface from
+ * `build/mft surface b.ini -o s.csv`, then
+ *   cmake --build build --target bench_phases && build/bench_phases b.ini s.csv */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+
+#include "mft/mft.h"
+
+static double seconds(void) {
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
+}
+
+static int fail(const char *what, const mft_error *err) {
+    fprintf(stderr, "bench_phases: %s: %s\n", what, err->message);
+    return 1;
+}
+
+int main(int argc, char **argv) {
+    if (argc < 3 || (argc == 4 && strcmp(argv[3], "--streamed") != 0) || argc > 4) {
+        fprintf(stderr, "usage: bench_phases SCENARIO SURFACE.csv [--streamed]\n");
+        return 2;
+    }
+    mft_scenario *sc = malloc(sizeof *sc);
+    mft_error err = {0};
+    if (sc == NULL) return 1;
+    if (mft_scenario_load(argv[1], NULL, 0, sc, &err) != MFT_OK) return fail(argv[1], &err);
+    if (sc->protocol.velocity_count == 0) {
+        fprintf(stderr, "bench_phases: %s: no velocity\n", argv[1]);
+        return 1;
+    }
+    const double t0 = seconds();
+    mft_surface *s = mft_surface_read_csv(argv[2], &err);
+    if (s == NULL) return fail(argv[2], &err);
+    const double t1 = seconds();
+    mft_contact *c = mft_contact_create(s, &sc->material, sc->indenter_radius_m,
+                                        sc->output.curve_points, &err);
+    if (c == NULL) return fail("contact", &err);
+    if (argc == 4) mft_contact_set_path_budget(c, 0);
+    mft_loading_result L;
+    mft_unloading_result E, V;
+    const double t2 = seconds();
+    if (mft_contact_load(c, sc->protocol.max_load_N[0], &L, &err) != MFT_OK)
+        return fail("loading", &err);
+    const double t3 = seconds();
+    if (mft_contact_unload(c, MFT_UNLOADING_ELASTIC, 0.0, 0.0, &E, &err) != MFT_OK)
+        return fail("elastic unloading", &err);
+    const double t4 = seconds();
+    const double beta = mft_beta_from_velocity(&sc->material, sc->protocol.velocity_m_s[0],
+                                               sc->protocol.velocity_factor);
+    if (mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &V, &err) != MFT_OK)
+        return fail("viscoelastic unloading", &err);
+    const double t5 = seconds();
+    printf("%zu contacts, paths %s: read %.2f s, create %.2f s, loading %.2f s, elastic %.2f s, "
+           "viscoelastic %.2f s; pull-offs %.12g N, %.12g N\n",
+           L.contacts_at_max, argc == 4 ? "streamed" : "kept", t1 - t0, t2 - t1, t3 - t2,
+           t4 - t3, t5 - t4, E.pull_off_N, V.pull_off_N);
+    mft_contact_free(c);
+    mft_surface_free(s);
+    free(sc);
+    return 0;
+}
