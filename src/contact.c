@@ -972,8 +972,11 @@ static double last_release(mft_contact *c) {
                 c->gap_m[i] + (bound - LAST_RELEASE_MARGIN) * c->delta0_m[i] > U)
                 continue;
             const int t = thread_index();
-            if (solve_path(c, t, i, -INFINITY) != MFT_OK) continue; /* reported later */
-            take_summary(c, t, i);
+            /* `first` is solved already (its release is U); the others once here */
+            if (!(isfinite(U) && i == first)) {
+                if (solve_path(c, t, i, -INFINITY) != MFT_OK) continue; /* reported later */
+                take_summary(c, t, i);
+            }
             double *slot = &c->scalars[i / c->block_size - c->block_first];
 #pragma omp critical(mft_contact_last_release)
             *slot = fmin(*slot, c->release_m[i]);
