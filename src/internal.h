@@ -99,6 +99,12 @@ void mft__text_reserve(mft__text *t, size_t room);
 /* Appends len raw bytes (any of them may be NUL). */
 void mft__text_append(mft__text *t, const void *data, size_t len);
 void mft__text_free(mft__text *t);
+/* x as "%.17g" writes it in the C locale (round trip exact), into buf of MFT__DOUBLE_TEXT
+ * bytes, NUL-terminated; returns the length. Exact and several times faster than snprintf. */
+#define MFT__DOUBLE_TEXT 32
+size_t mft__format_double(double x, char *buf);
+/* Appends mft__format_double's text of x. */
+void mft__text_append_double(mft__text *t, double x);
 
 /* Writes len bytes to path atomically: a temporary file in the same folder, flushed and
  * fsync'ed, then renamed over path. On failure nothing is left at path that was not there. */

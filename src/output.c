@@ -8,6 +8,8 @@
 #include <errno.h>
 #include <fcntl.h>
 #include <ftw.h>
+#include <locale.h>
+#include <math.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -77,6 +79,124 @@ void mft__text_append(mft__text *t, const void *data, size_t len) {
     }
     memcpy(t->data + t->length, data, len);
     t->length += len;
+}
+
+/* ---- doubles as text ------------------------------------------------------------------ */
+
+/* glibc's printf computes every digit of "%.17g" in multiple precision, which was a fifth of a
+ * paper run's CPU. For the usual magnitudes the 17 digits are found here exactly with 128-bit
+ * integers: x = m 2^e (m < 2^53), and x 10^k = (m 5^k) 2^(e+k) with k <= 32 keeps m 5^k below
+ * 2^128. The shift's remainder gives the exact rounding, to nearest with ties to even as glibc
+ * does. Other magnitudes, zeros and non-finite values go through snprintf. The text is the
+ * same byte for byte (test_output compares the two on millions of values). */
+__extension__ typedef unsigned __int128 u128;
+
+/* The 17 significant digits of x = m 2^e > 0 for the decimal exponent E (x ~ D 10^(E-16)):
+ * 0 with *D in [1e16, 1e17] when E is right (1e17 when the rounding carries into the next
+ * power of ten), -1 when E is too large, +1 when too small, 2 when out of the exact reach. */
+static int digits17(uint64_t m, int e, int E, uint64_t *D) {
+    static const uint64_t pow5[28] = {
+        1ull, 5ull, 25ull, 125ull, 625ull, 3125ull, 15625ull, 78125ull, 390625ull,
+        1953125ull, 9765625ull, 48828125ull, 244140625ull, 1220703125ull, 6103515625ull,
+        30517578125ull, 152587890625ull, 762939453125ull, 3814697265625ull,
+        19073486328125ull, 95367431640625ull, 476837158203125ull, 2384185791015625ull,
+        11920928955078125ull, 59604644775390625ull, 298023223876953125ull,
+        1490116119384765625ull, 7450580596923828125ull};
+    const int k = 16 - E;
+    if (k < 0 || k > 32) return 2;
+    u128 p = (u128)m * pow5[k < 27 ? k : 27];
+    if (k > 27) p *= pow5[k - 27];
+    const int s = e + k;
+    u128 d;
+    int up = 0;
+    if (s >= 0) {
+        if (s > 60) return 2;
+        d = p << s;
+    } else {
+        const int sh = -s;
+        if (sh >= 127) return 2;
+        d = p >> sh;
+        const u128 rem = p & (((u128)1 << sh) - 1), half = (u128)1 << (sh - 1);
+        up = rem > half || (rem == half && (d & 1));
+    }
+    if (d < (u128)10000000000000000ull) return -1;
+    if (d >= (u128)100000000000000000ull) return 1;
+    *D = (uint64_t)d + (uint64_t)up;
+    return 0;
+}
+
+size_t mft__format_double(double x, char *buf) {
+    if (isfinite(x) && x != 0.0) {
+        const double ax = fabs(x);
+        int e2;
+        const double fr = frexp(ax, &e2);
+        const uint64_t m = (uint64_t)ldexp(fr, 53);
+        const int e = e2 - 53;
+        int E = (int)floor(log10(ax)), r = 2;
+        uint64_t d = 0;
+        /* log10 may be one off next to a power of ten */
+        for (int t = 0; t < 3; ++t) {
+            r = digits17(m, e, E, &d);
+            if (r == 0 || r == 2) break;
+            E += r;
+        }
+        if (r == 0 && d == 100000000000000000ull) { /* rounded up into the next decade */
+            d = 10000000000000000ull;
+            ++E;
+        }
+        if (r == 0 && E >= -16 && E <= 16) {
+            char dig[17];
+            for (int i = 16; i >= 0; --i) {
+                dig[i] = (char)('0' + d % 10);
+                d /= 10;
+            }
+            int nd = 17;
+            while (nd > 1 && dig[nd - 1] == '0') --nd;
+            char *p = buf;
+            if (x < 0) *p++ = '-';
+            if (E < -4) { /* %e style: d.ddde-XX */
+                *p++ = dig[0];
+                if (nd > 1) {
+                    *p++ = '.';
+                    memcpy(p, dig + 1, (size_t)nd - 1);
+                    p += nd - 1;
+                }
+                const int ex = -E;
+                *p++ = 'e';
+                *p++ = '-';
+                *p++ = (char)('0' + ex / 10);
+                *p++ = (char)('0' + ex % 10);
+            } else if (E < 0) { /* 0.000ddd */
+                *p++ = '0';
+                *p++ = '.';
+                for (int i = 0; i < -E - 1; ++i) *p++ = '0';
+                memcpy(p, dig, (size_t)nd);
+                p += nd;
+            } else { /* ddd.ddd, the integer part padded with zeros */
+                for (int i = 0; i <= E; ++i) *p++ = i < nd ? dig[i] : '0';
+                if (nd > E + 1) {
+                    *p++ = '.';
+                    memcpy(p, dig + E + 1, (size_t)(nd - E - 1));
+                    p += nd - E - 1;
+                }
+            }
+            *p = '\0';
+            return (size_t)(p - buf);
+        }
+    }
+    /* %g writes the decimal point of LC_NUMERIC: the text must have '.' */
+    const int n = snprintf(buf, MFT__DOUBLE_TEXT, "%.17g", x);
+    const char *dp = localeconv()->decimal_point;
+    if (dp != NULL && dp[0] != '.' && dp[0] != '\0') {
+        char *q = strchr(buf, dp[0]);
+        if (q) *q = '.';
+    }
+    return n > 0 ? (size_t)n : 0;
+}
+
+void mft__text_append_double(mft__text *t, double x) {
+    char buf[MFT__DOUBLE_TEXT];
+    mft__text_append(t, buf, mft__format_double(x, buf));
 }
 
 void mft__text_free(mft__text *t) {

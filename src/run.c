@@ -16,7 +16,6 @@
  * last, so a folder with a summary is complete. */
 #include <errno.h>
 #include <fcntl.h>
-#include <locale.h>
 #include <stddef.h>
 #include <stdint.h>
 #include <math.h>
@@ -75,18 +74,6 @@ size_t mft_run_cycle_count(const mft_scenario *sc) {
 
 /* ---- formatting ------------------------------------------------------------------------ */
 
-/* %.17g with '.' whatever the caller's locale (round trip exact). */
-static void append_double(mft__text *t, double x) {
-    char buf[64];
-    snprintf(buf, sizeof buf, "%.17g", x);
-    const char *dp = localeconv()->decimal_point;
-    if (dp != NULL && dp[0] != '.' && dp[0] != '\0') {
-        char *p = strchr(buf, dp[0]);
-        if (p) *p = '.';
-    }
-    mft__text_appendf(t, "%s", buf);
-}
-
 static int curve_finite(mft_curve c) {
     for (size_t k = 0; k < c.count; ++k)
         if (!isfinite(c.delta_m[k]) || !isfinite(c.force_N[k]) || !isfinite(c.area_m2[k]) ||
@@ -97,14 +84,12 @@ static int curve_finite(mft_curve c) {
 
 static void append_curve(mft__text *t, const char *phase, mft_curve c) {
     for (size_t k = 0; k < c.count; ++k) {
-        mft__text_appendf(t, "%s,", phase);
-        append_double(t, c.delta_m[k]);
-        mft__text_appendf(t, ",");
-        append_double(t, c.force_N[k]);
-        mft__text_appendf(t, ",");
-        append_double(t, c.area_m2[k]);
-        mft__text_appendf(t, ",");
-        append_double(t, c.contact_line_m[k]);
+        const double v[4] = {c.delta_m[k], c.force_N[k], c.area_m2[k], c.contact_line_m[k]};
+        mft__text_append(t, phase, strlen(phase));
+        for (int j = 0; j < 4; ++j) {
+            mft__text_append(t, ",", 1);
+            mft__text_append_double(t, v[j]);
+        }
         mft__text_appendf(t, ",%zu\n", c.contacts[k]);
     }
 }
@@ -314,16 +299,16 @@ static mft_status write_mean_curves(const char *path, kept_curves *kc, unsigned 
                          grid, points, b == 1, vals + ((size_t)k * 4 + (size_t)q) * points);
         for (size_t j = 0; j < points; ++j) {
             mft__text_appendf(&t, "%s,", b == 0 ? "loading" : "unloading");
-            append_double(&t, grid[j]);
+            mft__text_append_double(&t, grid[j]);
             for (int q = 0; q < 4; ++q) {
                 for (unsigned k = 0; k < n_real; ++k)
                     col[k] = vals[((size_t)k * 4 + (size_t)q) * points + j];
                 double m, sd;
                 mean_std(col, n_real, &m, &sd);
-                mft__text_appendf(&t, ",");
-                append_double(&t, m);
-                mft__text_appendf(&t, ",");
-                append_double(&t, sd);
+                mft__text_append(&t, ",", 1);
+                mft__text_append_double(&t, m);
+                mft__text_append(&t, ",", 1);
+                mft__text_append_double(&t, sd);
             }
             mft__text_appendf(&t, "\n");
         }

@@ -763,9 +763,14 @@ mft_status mft__surface_csv_text(const mft_surface *s, mft__text *t, const char 
                    "%s: cannot create the C locale", what);
     const locale_t previous = uselocale(c_locale);
     mft__text_appendf(t, "%s\n", CSV_HEADER);
-    for (size_t k = 0; k < s->count && !t->failed; ++k)
-        mft__text_appendf(t, "%.17g,%.17g,%.17g,%.17g\n", s->x_m[k], s->y_m[k],
-                          s->height_m[k], s->radius_m[k]);
+    mft__text_reserve(t, s->count * (4 * MFT__DOUBLE_TEXT));
+    for (size_t k = 0; k < s->count && !t->failed; ++k) {
+        const double v[4] = {s->x_m[k], s->y_m[k], s->height_m[k], s->radius_m[k]};
+        for (int j = 0; j < 4; ++j) {
+            mft__text_append_double(t, v[j]);
+            mft__text_append(t, j < 3 ? "," : "\n", 1);
+        }
+    }
     uselocale(previous);
     freelocale(c_locale);
     MFT__RETURN_IF(t->failed, err, MFT_ERR_NOMEM, "%s: out of memory formatting %zu asperities",
