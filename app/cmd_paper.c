@@ -91,36 +91,48 @@ int cmd_paper(int argc, char **argv) {
     clock_gettime(CLOCK_MONOTONIC, &t0);
     mft_error err = {0};
     int rc = EXIT_OK;
-    /* every run first, then all the figures at once: one gnuplot per core for the lot */
+    /* one gnuplot per core for all the figures, each run's drawn while the next computes */
     mft_plot_scripts *scripts = calloc(n_runs + 1, sizeof *scripts);
     if (scripts == NULL) {
         free(sc);
         cli_error("out of memory");
         return EXIT_FAILURE_RUN;
     }
-    for (size_t r = 0; r < n_runs && rc == EXIT_OK; ++r) {
-        char path[4200], dir[4200];
-        snprintf(path, sizeof path, "%s/%s.ini", scenarios, runs[r].name);
-        snprintf(dir, sizeof dir, "%s/%s", out_dir, runs[r].name);
-        paper_progress pp = {quiet, runs[r].name, r, n_runs};
-        const mft_run_options opts = {.force = force, .progress = report, .progress_user = &pp};
-        if (mft_scenario_load(path, NULL, 0, sc, &err) != MFT_OK ||
-            mft_run_scenario(sc, dir, &opts, &err) != MFT_OK ||
-            mft_plot_run_folder(dir, &scripts[r], &err) != MFT_OK) {
-            cli_error("%s", err.message);
-            rc = EXIT_FAILURE_RUN;
+    cli_figures *figures = cli_figures_begin();
+    /* the runs that the cross-run figures read come first: those figures are drawn while the
+     * others compute */
+    size_t n_compared = 0, i = 0;
+    for (size_t r = 0; r < n_runs; ++r) n_compared += runs[r].compared != 0;
+    for (int pass = 1; pass >= 0; --pass) {
+        for (size_t r = 0; r < n_runs && rc == EXIT_OK; ++r) {
+            if ((runs[r].compared != 0) != pass) continue;
+            ++i;
+            char path[4200], dir[4200];
+            snprintf(path, sizeof path, "%s/%s.ini", scenarios, runs[r].name);
+            snprintf(dir, sizeof dir, "%s/%s", out_dir, runs[r].name);
+            paper_progress pp = {quiet, runs[r].name, i - 1, n_runs};
+            const mft_run_options opts = {
+                .force = force, .progress = report, .progress_user = &pp};
+            const int last_compared = i == n_compared;
+            if (mft_scenario_load(path, NULL, 0, sc, &err) != MFT_OK ||
+                mft_run_scenario(sc, dir, &opts, &err) != MFT_OK ||
+                mft_plot_run_folder(dir, &scripts[r], &err) != MFT_OK ||
+                (last_compared && mft_paper_figures(out_dir, &scripts[n_runs], &err) != MFT_OK)) {
+                cli_error("%s", err.message);
+                rc = EXIT_FAILURE_RUN;
+            }
+            if (rc == EXIT_OK) cli_figures_add(figures, &scripts[r]);
+            if (rc == EXIT_OK && last_compared) cli_figures_add(figures, &scripts[n_runs]);
         }
     }
     free(sc);
-    if (rc == EXIT_OK && (mft_paper_figures(out_dir, &scripts[n_runs], &err) != MFT_OK ||
-                          mft_paper_report(out_dir, &err) != MFT_OK)) {
+    if (rc == EXIT_OK && mft_paper_report(out_dir, &err) != MFT_OK) {
         cli_error("%s", err.message);
         rc = EXIT_FAILURE_RUN;
     }
-    if (rc == EXIT_OK) {
-        if (!quiet) fprintf(stderr, "mft: paper: drawing the figures\n");
-        rc = cli_render_all(scripts, n_runs + 1, 1);
-    }
+    if (rc == EXIT_OK && !quiet) fprintf(stderr, "mft: paper: drawing the last figures\n");
+    const int drawn = cli_figures_end(figures, 1); /* waits for the figures already handed over */
+    if (rc == EXIT_OK) rc = drawn;
     free(scripts);
     clock_gettime(CLOCK_MONOTONIC, &t1);
     if (rc == EXIT_OK && !quiet)

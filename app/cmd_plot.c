@@ -27,36 +27,68 @@ static void usage(FILE *out) {
             "  -h, --help       show this help\n");
 }
 
-int cli_render_all(const mft_plot_scripts *sets, size_t n_sets, int quiet) {
-    size_t count = 0;
-    for (size_t s = 0; s < n_sets; ++s) count += sets[s].count;
-    const char **paths = malloc((count ? count : 1) * sizeof *paths);
-    if (paths == NULL) {
+struct cli_figures {
+    cli_gnuplot_pool *pool; /* NULL when gnuplot could not be started */
+    char why[2048];         /* the first failure, reported at the end */
+    const char **paths;     /* the scripts handed over, for the list printed at the end */
+    size_t count, cap;
+};
+
+cli_figures *cli_figures_begin(void) {
+    cli_figures *f = calloc(1, sizeof *f);
+    if (f == NULL) return NULL;
+    const long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    if (cli_gnuplot_pool_open(&f->pool, cores > 0 ? (size_t)cores : 1, f->why, sizeof f->why) !=
+        0)
+        f->pool = NULL;
+    return f;
+}
+
+void cli_figures_add(cli_figures *f, const mft_plot_scripts *set) {
+    if (f == NULL || f->pool == NULL || f->why[0] != '\0') return;
+    for (size_t k = 0; k < set->count; ++k) {
+        if (f->count == f->cap) {
+            const size_t cap = f->cap ? 2 * f->cap : 32;
+            const char **grown = realloc(f->paths, cap * sizeof *grown);
+            if (grown == NULL) {
+                snprintf(f->why, sizeof f->why, "out of memory");
+                return;
+            }
+            f->paths = grown;
+            f->cap = cap;
+        }
+        f->paths[f->count++] = set->path[k];
+        if (cli_gnuplot_pool_add(f->pool, set->path[k], f->why, sizeof f->why) != 0) return;
+    }
+}
+
+int cli_figures_end(cli_figures *f, int quiet) {
+    if (f == NULL) {
         cli_error("plot: out of memory");
         return EXIT_FAILURE_RUN;
     }
-    count = 0;
-    for (size_t s = 0; s < n_sets; ++s)
-        for (size_t k = 0; k < sets[s].count; ++k) paths[count++] = sets[s].path[k];
-    const long cores = sysconf(_SC_NPROCESSORS_ONLN);
-    char why[2048];
-    size_t failed = 0;
-    const int rc = cli_gnuplot_run_all(paths, count, cores > 0 ? (size_t)cores : 1, &failed,
-                                       why, sizeof why);
-    if (rc != 0) {
-        if (rc < 0)
-            cli_error("plot: %s", why);
-        else
-            cli_error("plot: %s: %s", failed < count ? paths[failed] : "gnuplot", why);
-        free(paths);
-        return EXIT_FAILURE_RUN;
+    int rc = EXIT_OK;
+    char why[2048] = "";
+    if (f->pool != NULL && cli_gnuplot_pool_close(f->pool, why, sizeof why) != 0 &&
+        f->why[0] == '\0')
+        snprintf(f->why, sizeof f->why, "%s", why);
+    if (f->why[0] != '\0') {
+        cli_error("plot: %s", f->why);
+        rc = EXIT_FAILURE_RUN;
     }
-    for (size_t k = 0; !quiet && k < count; ++k) {
-        const size_t len = strlen(paths[k]);
-        fprintf(stderr, "mft: %.*s.png and .pdf\n", (int)(len - 3), paths[k]);
+    for (size_t k = 0; rc == EXIT_OK && !quiet && k < f->count; ++k) {
+        const size_t len = strlen(f->paths[k]);
+        fprintf(stderr, "mft: %.*s.png and .pdf\n", (int)(len - 3), f->paths[k]);
     }
-    free(paths);
-    return EXIT_OK;
+    free(f->paths);
+    free(f);
+    return rc;
+}
+
+int cli_render_all(const mft_plot_scripts *sets, size_t n_sets, int quiet) {
+    cli_figures *f = cli_figures_begin();
+    for (size_t s = 0; s < n_sets; ++s) cli_figures_add(f, &sets[s]);
+    return cli_figures_end(f, quiet);
 }
 
 int cmd_plot(int argc, char **argv) {

@@ -1,6 +1,6 @@
 /* app/gnuplot.c: start gnuplot on a script, without a shell, and report its errors. */
-/* realpath is XSI in glibc headers */
-#define _XOPEN_SOURCE 700
+/* realpath, pipe2 and mkostemp: GNU in glibc headers */
+#define _GNU_SOURCE
 #include "gnuplot.h"
 
 #include <errno.h>
@@ -11,6 +11,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <signal.h>
 #include <unistd.h>
 
 extern char **environ;
@@ -37,193 +38,228 @@ int cli_gnuplot_available(void) {
     return 0;
 }
 
-/* A started gnuplot: its process, the temporary file that collects its output, and the
- * scripts it runs (one after the other, `reset` between them). */
-typedef struct {
-    pid_t pid;
-    int log_fd;
-    const char *const *scripts;
-    size_t count;
-} gnuplot_job;
-
-static int gnuplot_start(const char *const *scripts, size_t count, gnuplot_job *job, char *why,
+/* Starts gnuplot with argv, its standard input from in_fd (-1: /dev/null), its output into
+ * an unlinked temporary file (*log_fd). 0, or 1 with why. */
+static int gnuplot_spawn(char *const *argv, int in_fd, pid_t *pid, int *log_fd, char *why,
                          size_t why_size) {
     char log_path[] = "/tmp/mft_gnuplot_XXXXXX";
-    const int log_fd = mkstemp(log_path);
-    if (log_fd < 0) {
+    const int fd = mkostemp(log_path, O_CLOEXEC);
+    if (fd < 0) {
         snprintf(why, why_size, "cannot create a temporary file: %s", strerror(errno));
         return 1;
     }
     unlink(log_path); /* the descriptor keeps it while gnuplot writes */
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
-    posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
-    posix_spawn_file_actions_adddup2(&fa, log_fd, 1);
-    posix_spawn_file_actions_adddup2(&fa, log_fd, 2);
-    /* gnuplot A.gp -e reset B.gp -e reset C.gp: each script sets its own terminal, output and
-     * folder (cd), so the paths are made absolute; reset clears the rest between figures */
-    char **argv = malloc((3 * count + 2) * sizeof *argv);
-    char **absolute = calloc(count, sizeof *absolute);
-    int rc = argv == NULL || absolute == NULL ? ENOMEM : 0;
-    size_t argc = 0;
-    if (rc == 0) argv[argc++] = "gnuplot";
-    for (size_t k = 0; rc == 0 && k < count; ++k) {
-        absolute[k] = realpath(scripts[k], NULL);
-        if (absolute[k] == NULL) {
-            rc = errno;
-            snprintf(why, why_size, "%s: %s", scripts[k], strerror(rc));
-            break;
-        }
-        if (k > 0) {
-            argv[argc++] = "-e";
-            argv[argc++] = "reset";
-        }
-        argv[argc++] = absolute[k];
-    }
-    if (rc == 0) {
-        argv[argc] = NULL;
-        rc = posix_spawnp(&job->pid, "gnuplot", &fa, NULL, argv, environ);
-        if (rc != 0) snprintf(why, why_size, "cannot start gnuplot: %s", strerror(rc));
-    } else if (rc == ENOMEM) {
-        snprintf(why, why_size, "out of memory");
-    }
-    for (size_t k = 0; absolute != NULL && k < count; ++k) free(absolute[k]);
-    free(absolute);
-    free(argv);
+    if (in_fd >= 0)
+        posix_spawn_file_actions_adddup2(&fa, in_fd, 0);
+    else
+        posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
+    posix_spawn_file_actions_adddup2(&fa, fd, 1);
+    posix_spawn_file_actions_adddup2(&fa, fd, 2);
+    const int rc = posix_spawnp(pid, "gnuplot", &fa, NULL, argv, environ);
     posix_spawn_file_actions_destroy(&fa);
     if (rc != 0) {
-        close(log_fd);
+        snprintf(why, why_size, "cannot start gnuplot: %s", strerror(rc));
+        close(fd);
         return 1;
     }
-    job->log_fd = log_fd;
-    job->scripts = scripts;
-    job->count = count;
+    *log_fd = fd;
     return 0;
 }
 
-/* Collects a finished job (status from waitpid): 0 when gnuplot succeeded, else 1 with its
- * output in why. */
-static int gnuplot_finish(const gnuplot_job *job, int status, char *why, size_t why_size) {
-    int result = 0;
-    if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
-        result = 1;
-        const ssize_t n = pread(job->log_fd, why, why_size ? why_size - 1 : 0, 0);
-        if (why_size) why[n > 0 ? n : 0] = '\0';
-        if (n <= 0) snprintf(why, why_size, "gnuplot failed on %s", job->scripts[0]);
+/* Waits for a started gnuplot and closes its log: 0 when it succeeded, else 1 with its output
+ * (or what went wrong) in why. */
+static int gnuplot_wait(pid_t pid, int log_fd, char *why, size_t why_size) {
+    int status = 0, result = 0;
+    pid_t got;
+    while ((got = waitpid(pid, &status, 0)) < 0 && errno == EINTR) {
     }
-    close(job->log_fd);
+    if (got < 0) {
+        snprintf(why, why_size, "waiting for gnuplot: %s", strerror(errno));
+        result = 1;
+    } else if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
+        result = 1;
+        const ssize_t n = pread(log_fd, why, why_size ? why_size - 1 : 0, 0);
+        if (why_size) why[n > 0 ? n : 0] = '\0';
+        if (n <= 0) snprintf(why, why_size, "gnuplot failed");
+    }
+    close(log_fd);
     return result;
 }
 
-/* Runs count scripts in one gnuplot and waits: 0 on success, else 1 with its output in why. */
-static int gnuplot_run_batch(const char *const *scripts, size_t count, char *why,
-                             size_t why_size) {
-    gnuplot_job job;
-    if (gnuplot_start(scripts, count, &job, why, why_size) != 0) return 1;
-    int status = 0;
-    while (waitpid(job.pid, &status, 0) < 0) {
-        if (errno != EINTR) {
-            snprintf(why, why_size, "waiting for gnuplot: %s", strerror(errno));
-            close(job.log_fd);
-            return 1;
-        }
-    }
-    return gnuplot_finish(&job, status, why, why_size);
+/* `gnuplot SCRIPT`, waited for: 0, or 1 with its output in why. */
+static int gnuplot_run_one(const char *script, char *why, size_t why_size) {
+    char *argv[] = {"gnuplot", (char *)script, NULL};
+    pid_t pid;
+    int log_fd;
+    if (gnuplot_spawn(argv, -1, &pid, &log_fd, why, why_size) != 0) return 1;
+    return gnuplot_wait(pid, log_fd, why, why_size);
 }
 
 int cli_gnuplot_run(const char *script_path, char *why, size_t why_size) {
-    size_t failed;
-    return cli_gnuplot_run_all(&script_path, 1, 1, &failed, why, why_size);
-}
-
-int cli_gnuplot_run_all(const char *const *scripts, size_t count, size_t jobs, size_t *failed,
-                        char *why, size_t why_size) {
-    enum { MAX_JOBS = 16 };
     if (why_size) why[0] = '\0';
-    *failed = count;
     if (!cli_gnuplot_available()) {
         snprintf(why, why_size, "%s", GNUPLOT_MISSING);
         return -1;
     }
-    if (count == 0) return 0;
-    /* one gnuplot per core, each on every jobs-th script (figures of one kind are listed
-     * together, so dealing them out balances the processes): a gnuplot's start-up (cairo,
-     * fontconfig: about 40 ms) costs more than drawing a simple figure */
-    if (jobs < 1) jobs = 1;
-    if (jobs > MAX_JOBS) jobs = MAX_JOBS;
-    if (jobs > count) jobs = count;
-    const char **dealt = malloc(count * sizeof *dealt);
-    size_t *from = malloc(count * sizeof *from); /* dealt[k] is scripts[from[k]] */
-    if (dealt == NULL || from == NULL) {
-        free(dealt);
-        free(from);
+    return gnuplot_run_one(script_path, why, why_size);
+}
+
+/* ---- a pool of gnuplots fed scripts as they are written ------------------------------ */
+
+enum { POOL_MAX_JOBS = 16 };
+
+/* One gnuplot reading `load '<script>'` and `reset` lines from a pipe on its standard input:
+ * it starts once and draws figures while the rest is still being computed. Piped, gnuplot
+ * goes on after an error and exits 1 at the end; its scripts are then run again one at a
+ * time, to name the failing one. */
+typedef struct {
+    pid_t pid;
+    int log_fd, in_fd; /* in_fd: the pipe's write end, -1 once closed */
+    char **scripts;    /* absolute paths sent to it, in order */
+    size_t count, cap;
+    int broken; /* a write to it failed: it has died */
+} pool_proc;
+
+struct cli_gnuplot_pool {
+    pool_proc proc[POOL_MAX_JOBS];
+    size_t jobs, next;
+    struct sigaction old_pipe;
+};
+
+static int pool_proc_start(pool_proc *pp, char *why, size_t why_size) {
+    int fds[2];
+    if (pipe2(fds, O_CLOEXEC) != 0) { /* the write end must not reach the other gnuplots */
+        snprintf(why, why_size, "cannot create a pipe: %s", strerror(errno));
+        return 1;
+    }
+    char *argv[] = {"gnuplot", NULL};
+    const int rc = gnuplot_spawn(argv, fds[0], &pp->pid, &pp->log_fd, why, why_size);
+    close(fds[0]);
+    if (rc != 0) {
+        close(fds[1]);
+        return 1;
+    }
+    pp->in_fd = fds[1];
+    return 0;
+}
+
+int cli_gnuplot_pool_open(cli_gnuplot_pool **out, size_t jobs, char *why, size_t why_size) {
+    *out = NULL;
+    if (why_size) why[0] = '\0';
+    if (!cli_gnuplot_available()) {
+        snprintf(why, why_size, "%s", GNUPLOT_MISSING);
+        return -1;
+    }
+    cli_gnuplot_pool *p = calloc(1, sizeof *p);
+    if (p == NULL) {
         snprintf(why, why_size, "out of memory");
         return 1;
     }
-    size_t first[MAX_JOBS + 1], n_dealt = 0;
-    for (size_t b = 0; b < jobs; ++b) {
-        first[b] = n_dealt;
-        for (size_t k = b; k < count; k += jobs) {
-            from[n_dealt] = k;
-            dealt[n_dealt++] = scripts[k];
+    if (jobs < 1) jobs = 1;
+    if (jobs > POOL_MAX_JOBS) jobs = POOL_MAX_JOBS;
+    /* a gnuplot that died makes writes to its pipe fail with EPIPE, not kill mft */
+    struct sigaction ignore = {0};
+    ignore.sa_handler = SIG_IGN;
+    sigemptyset(&ignore.sa_mask);
+    sigaction(SIGPIPE, &ignore, &p->old_pipe);
+    for (; p->jobs < jobs; ++p->jobs) {
+        if (pool_proc_start(&p->proc[p->jobs], why, why_size) != 0) {
+            char ignored[64];
+            cli_gnuplot_pool_close(p, ignored, sizeof ignored);
+            return 1;
         }
     }
-    first[jobs] = n_dealt;
-    gnuplot_job running[MAX_JOBS];
-    size_t n_running = 0;
-    int result = 0;
-    for (size_t b = 0; b < jobs; ++b) {
-        if (gnuplot_start(dealt + first[b], first[b + 1] - first[b], &running[n_running], why,
-                          why_size) != 0) {
-            *failed = from[first[b]];
-            result = 1;
-            break;
-        }
-        ++n_running;
+    *out = p;
+    return 0;
+}
+
+static int write_all(int fd, const char *text, size_t len) {
+    while (len > 0) {
+        const ssize_t n = write(fd, text, len);
+        if (n < 0 && errno == EINTR) continue;
+        if (n <= 0) return 1;
+        text += n;
+        len -= (size_t)n;
     }
-    /* wait for every process; a failed one's scripts are run again one at a time, to name
-     * the first that fails with its own message */
-    const char *const *failed_batch = NULL;
-    size_t failed_count = 0;
-    char batch_why[2048] = "";
-    while (n_running > 0) {
-        int status = 0;
-        const pid_t pid = waitpid(-1, &status, 0);
-        if (pid < 0) {
-            if (errno == EINTR) continue;
-            snprintf(why, why_size, "waiting for gnuplot: %s", strerror(errno));
-            result = 1;
-            break;
+    return 0;
+}
+
+int cli_gnuplot_pool_add(cli_gnuplot_pool *p, const char *script, char *why, size_t why_size) {
+    /* dealt out in turn: figures of one kind are listed together */
+    pool_proc *pp = &p->proc[p->next];
+    p->next = (p->next + 1) % p->jobs;
+    char *absolute = realpath(script, NULL);
+    if (absolute == NULL) {
+        snprintf(why, why_size, "%s: %s", script, strerror(errno));
+        return 1;
+    }
+    if (strpbrk(absolute, "'\n") != NULL) {
+        snprintf(why, why_size, "%s: a path with a quote or a new line is not supported",
+                 absolute);
+        free(absolute);
+        return 1;
+    }
+    if (pp->count == pp->cap) {
+        const size_t cap = pp->cap ? 2 * pp->cap : 16;
+        char **grown = realloc(pp->scripts, cap * sizeof *grown);
+        if (grown == NULL) {
+            free(absolute);
+            snprintf(why, why_size, "out of memory");
+            return 1;
         }
-        for (size_t k = 0; k < n_running; ++k) {
-            if (running[k].pid != pid) continue;
-            char job_why[2048];
-            if (gnuplot_finish(&running[k], status, job_why, sizeof job_why) != 0 &&
-                (failed_batch == NULL || running[k].scripts < failed_batch)) {
-                failed_batch = running[k].scripts;
-                failed_count = running[k].count;
-                snprintf(batch_why, sizeof batch_why, "%s", job_why);
-            }
-            running[k] = running[--n_running];
-            break;
+        pp->scripts = grown;
+        pp->cap = cap;
+    }
+    pp->scripts[pp->count++] = absolute;
+    /* each script sets its own terminal, output and folder (cd); reset clears the rest */
+    char line[4200];
+    const int n = snprintf(line, sizeof line, "load '%s'\nreset\n", absolute);
+    if (!pp->broken && (n < 0 || (size_t)n >= sizeof line || write_all(pp->in_fd, line, (size_t)n)))
+        pp->broken = 1; /* reported at close, by the scripts run again one at a time */
+    return 0;
+}
+
+int cli_gnuplot_pool_close(cli_gnuplot_pool *p, char *why, size_t why_size) {
+    if (why_size) why[0] = '\0';
+    for (size_t k = 0; k < p->jobs; ++k) {
+        close(p->proc[k].in_fd); /* end of its input: it exits after the last figure */
+        p->proc[k].in_fd = -1;
+    }
+    /* wait for every gnuplot; the first that failed has its scripts run again one at a time */
+    pool_proc *failed = NULL;
+    char failed_why[2048] = "";
+    for (size_t k = 0; k < p->jobs; ++k) {
+        pool_proc *pp = &p->proc[k];
+        char job_why[2048] = "";
+        const int bad = gnuplot_wait(pp->pid, pp->log_fd, job_why, sizeof job_why) != 0;
+        if (!bad && pp->broken) snprintf(job_why, sizeof job_why, "gnuplot stopped early");
+        if ((bad || pp->broken) && pp->count > 0 && failed == NULL) {
+            failed = pp;
+            snprintf(failed_why, sizeof failed_why, "%s", job_why);
         }
     }
-    if (result == 0 && failed_batch != NULL) {
-        const size_t at = (size_t)(failed_batch - dealt);
-        result = 1;
+    if (failed != NULL) {
         /* if every script succeeds alone, the process's own failure is reported */
-        *failed = from[at];
-        snprintf(why, why_size, "%s", batch_why);
-        for (size_t k = 0; k < failed_count; ++k) {
-            char job_why[2048];
-            if (gnuplot_run_batch(failed_batch + k, 1, job_why, sizeof job_why) != 0) {
-                *failed = from[at + k];
-                snprintf(why, why_size, "%s", job_why);
+        const char *culprit = failed->scripts[0];
+        const char *message = failed_why;
+        char one_why[2048];
+        for (size_t k = 0; k < failed->count; ++k) {
+            const char *one = failed->scripts[k];
+            if (gnuplot_run_one(one, one_why, sizeof one_why) != 0) {
+                culprit = one;
+                message = one_why;
                 break;
             }
         }
+        snprintf(why, why_size, "%s: %s", culprit, message);
     }
-    free(dealt);
-    free(from);
-    return result;
+    for (size_t k = 0; k < p->jobs; ++k) {
+        for (size_t j = 0; j < p->proc[k].count; ++j) free(p->proc[k].scripts[j]);
+        free(p->proc[k].scripts);
+    }
+    sigaction(SIGPIPE, &p->old_pipe, NULL);
+    free(p);
+    return failed != NULL;
 }

@@ -13,11 +13,24 @@ int cli_gnuplot_available(void);
  * -1 when gnuplot is missing (why says so and how to install it), 1 when it failed. */
 int cli_gnuplot_run(const char *script_path, char *why, size_t why_size);
 
-/* Runs gnuplot on count scripts: one gnuplot process per job (up to `jobs`, the machine's
- * cores), each running a contiguous share of the scripts one after the other. The same returns
- * as cli_gnuplot_run; on failure *failed is the index of the first script that fails (a failed
- * process's scripts are run again one at a time to find it) and why holds its output. */
-int cli_gnuplot_run_all(const char *const *scripts, size_t count, size_t jobs, size_t *failed,
-                        char *why, size_t why_size);
+/* gnuplot processes (one per core) that draw figures while the rest is computed: each reads
+ * `load` lines from a pipe and starts once, which costs more (cairo, fontconfig: ~40 ms) than
+ * drawing a simple figure. Writes to a gnuplot that died fail without killing mft (SIGPIPE is
+ * ignored while the pool is open). */
+typedef struct cli_gnuplot_pool cli_gnuplot_pool;
+
+/* Starts `jobs` gnuplots: 0, -1 when gnuplot is missing (why says how to install it), 1 when
+ * one could not be started (why says why). */
+int cli_gnuplot_pool_open(cli_gnuplot_pool **pool, size_t jobs, char *why, size_t why_size);
+
+/* Hands a written script to the next gnuplot, in turn; 1 with why when its path cannot be
+ * resolved or sent. The figure is drawn some time before the pool closes. */
+int cli_gnuplot_pool_add(cli_gnuplot_pool *pool, const char *script, char *why,
+                         size_t why_size);
+
+/* Waits for every figure and frees the pool: 0 when every gnuplot succeeded, else 1 with
+ * "SCRIPT: gnuplot's message" in why (the failed gnuplot's scripts are run again one at a
+ * time to find the first that fails). */
+int cli_gnuplot_pool_close(cli_gnuplot_pool *pool, char *why, size_t why_size);
 
 #endif

@@ -13,12 +13,13 @@
 #include "mft/paper.h"
 
 static const mft_paper_run RUNS[] = {
-    {"smooth", "5A, 6B, 6D", "smooth lens: JKR (elastic) and Muller unloading at 0.2, 2, 20 µm/s"},
+    {"smooth", "5A, 6B, 6D", "smooth lens: JKR (elastic) and Muller unloading at 0.2, 2, 20 µm/s",
+     1},
     {"sigma5", "2A-C, 5B, 6A, 6C",
-     "σ = 5 µm, F_max = 25 mN: elastic and viscoelastic unloading at 0.2, 2, 20 µm/s"},
-    {"sigma5_max_load", "3A-D", "σ = 5 µm, V = 2 µm/s: F_max = 12, 25, 35 mN"},
-    {"sigma0", "4A, 4D", "σ = 0 (lattice), V = 0.2 µm/s, F_max = 25 mN"},
-    {"sigma10", "4C, 4D", "σ = 10 µm, V = 0.2 µm/s, F_max = 25 mN"},
+     "σ = 5 µm, F_max = 25 mN: elastic and viscoelastic unloading at 0.2, 2, 20 µm/s", 1},
+    {"sigma5_max_load", "3A-D", "σ = 5 µm, V = 2 µm/s: F_max = 12, 25, 35 mN", 0},
+    {"sigma0", "4A, 4D", "σ = 0 (lattice), V = 0.2 µm/s, F_max = 25 mN", 1},
+    {"sigma10", "4C, 4D", "σ = 10 µm, V = 0.2 µm/s, F_max = 25 mN", 1},
 };
 #define RUN_COUNT (sizeof RUNS / sizeof RUNS[0])
 

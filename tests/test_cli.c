@@ -298,15 +298,19 @@ static void test_plot(void **state) {
     snprintf(args, sizeof args, "plot '%s/missing'", support_tmp);
     assert_int_equal(run_mft(args, out, sizeof out), 1);
     assert_non_null(strstr(out, "missing/summary.json"));
-    /* figures render in parallel: a gnuplot that fails on one script is reported by name,
-     * with its message, and the command fails */
+    /* figures render in parallel, fed to gnuplots on their standard input: a gnuplot that
+     * fails on one script (piped or alone on the command line) is reported by name, with its
+     * message, and the command fails */
     char fake[512], env[1200];
     snprintf(fake, sizeof fake, "%s/fakebin", support_tmp);
     mkdir(fake, 0755);
     snprintf(path, sizeof path, "%s/gnuplot", fake);
     FILE *f = fopen(path, "w");
     assert_non_null(f);
-    fprintf(f, "#!/bin/sh\nfor a in \"$@\"; do case \"$a\" in *f_delta.gp) "
+    fprintf(f, "#!/bin/sh\nif [ $# -eq 0 ]; then in=$(cat); case \"$in\" in *f_delta.gp*) "
+               "echo \"fake failure\" >&2; exit 1;; esac; printf '%%s\\n' \"$in\" | "
+               "exec /usr/bin/gnuplot; fi\n"
+               "for a in \"$@\"; do case \"$a\" in *f_delta.gp) "
                "echo \"fake failure\" >&2; exit 1;; esac; done\nexec /usr/bin/gnuplot \"$@\"\n");
     fclose(f);
     chmod(path, 0755);
