@@ -85,6 +85,15 @@ double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
  * from the two previous ones (one or two Newton steps instead of six or more). */
 double mft__jkr_s_from_delta_bar_near(double delta_bar, double s_guess);
 
+/* ---- figures (src/plot.c) ---- */
+
+/* gnuplot's selection of each phase of a curve file (a header line, then the loading rows,
+ * then the unloading ones): "every ::1::N" and "every ::N+1" (gnuplot counts the header as
+ * point 0), each of at most size bytes. Reading only its rows costs gnuplot much less than a
+ * strcol test on every row of the file. An error names the file and line. */
+mft_status mft__curve_phase_every(const char *path, char *loading, char *unloading, size_t size,
+                                  mft_error *err);
+
 /* ---- output helpers (src/output.c) ---- */
 
 /* A growing text buffer. */

@@ -181,20 +181,32 @@ mft_status mft_paper_figures(const char *out_dir, mft_plot_scripts *scripts, mft
                 mft__text_free(&dat);
                 goto done;
             }
+            char every0[2][32], every_m[2][32];
+            snprintf(path, sizeof path, "%s/%s/%s", out_dir, SIGMA_RUNS[k], c0);
+            st = mft__curve_phase_every(path, every0[0], every0[1], sizeof every0[0], err);
+            snprintf(path, sizeof path, "%s/%s/%s", out_dir, SIGMA_RUNS[k], cm);
+            if (st == MFT_OK)
+                st = mft__curve_phase_every(path, every_m[0], every_m[1], sizeof every_m[0], err);
+            if (st != MFT_OK) {
+                mft__text_free(&fd);
+                mft__text_free(&af);
+                mft__text_free(&dat);
+                goto done;
+            }
             mft__text_appendf(&fd,
-                              "%s'../%s/%s' using (strcol(1) eq \"loading\" ? $2*1e6 : NaN):"
-                              "($3*1e3) with lines dt 2 lw 2 lc rgb \"%s\" notitle, \\\n     "
-                              "'../%s/%s' using (strcol(1) eq \"unloading\" ? $2*1e6 : NaN):"
+                              "%s'../%s/%s' %s using ($2*1e6):($3*1e3) with lines dt 2 lw 2 lc "
+                              "rgb \"%s\" notitle, \\\n     '../%s/%s' %s using ($2*1e6):"
                               "($3*1e3) with lines lw 2.5 lc rgb \"%s\" title \"σ = %g µm\"",
-                              k ? ", \\\n     " : "", SIGMA_RUNS[k], c0, SIGMA_COLOURS[k],
-                              SIGMA_RUNS[k], c0, SIGMA_COLOURS[k], SIGMA_UM[k]);
+                              k ? ", \\\n     " : "", SIGMA_RUNS[k], c0, every0[0],
+                              SIGMA_COLOURS[k], SIGMA_RUNS[k], c0, every0[1], SIGMA_COLOURS[k],
+                              SIGMA_UM[k]);
             mft__text_appendf(&af,
-                              "%s'../%s/%s' using (strcol(1) eq \"loading\" ? $3*1e3 : NaN):($5*1e6)"
-                              " with lines dt 2 lw 2 lc rgb \"%s\" notitle, \\\n     "
-                              "'../%s/%s' using (strcol(1) eq \"unloading\" ? $3*1e3 : NaN):"
+                              "%s'../%s/%s' %s using ($3*1e3):($5*1e6) with lines dt 2 lw 2 lc "
+                              "rgb \"%s\" notitle, \\\n     '../%s/%s' %s using ($3*1e3):"
                               "($5*1e6) with lines lw 2.5 lc rgb \"%s\" title \"σ = %g µm\"",
-                              k ? ", \\\n     " : "", SIGMA_RUNS[k], cm, SIGMA_COLOURS[k],
-                              SIGMA_RUNS[k], cm, SIGMA_COLOURS[k], SIGMA_UM[k]);
+                              k ? ", \\\n     " : "", SIGMA_RUNS[k], cm, every_m[0],
+                              SIGMA_COLOURS[k], SIGMA_RUNS[k], cm, every_m[1], SIGMA_COLOURS[k],
+                              SIGMA_UM[k]);
             mft__text_appendf(&dat, "%g %.10g %.10g %.10g %.10g\n", SIGMA_UM[k],
                               stat(s, "pull_off_over_jkr", "mean"),
                               stat(s, "pull_off_over_jkr", "std"),

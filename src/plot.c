@@ -82,6 +82,7 @@ typedef struct {
     char file[512];                        /* relative to the run folder: the mean curves ... */
     int mean;                              /* (mean_*.csv columns) or realization 0's */
     char file0[512];                       /* realization 0's curves */
+    char every[2][32], every0[2][32];      /* gnuplot's rows of each phase of file, file0 */
     double po_mean, po_std, H_mean, H_std;
 } group;
 
@@ -168,6 +169,39 @@ static void rate_label(char *buf, size_t size, const group *g) {
         snprintf(buf, size, "β = %.3g", g->beta);
 }
 
+mft_status mft__curve_phase_every(const char *path, char *loading, char *unloading, size_t size,
+                                   mft_error *err) {
+    char *csv = mft__read_text_file(path, err);
+    if (csv == NULL) return err ? err->status : MFT_ERR_IO;
+    size_t rows[2] = {0, 0}, line = 0;
+    mft_status st = MFT_OK;
+    for (const char *p = csv; *p != '\0' && st == MFT_OK; ++line) {
+        const char *end = strchr(p, '\n');
+        if (line > 0) { /* below the header */
+            const int unload = strncmp(p, "unloading,", 10) == 0;
+            if (!unload && strncmp(p, "loading,", 8) != 0)
+                st = mft__error_set(err, MFT_ERR_PARSE, "plot: %s, line %zu: no phase", path,
+                                    line + 1);
+            else if (!unload && rows[1] > 0)
+                st = mft__error_set(err, MFT_ERR_PARSE,
+                                    "plot: %s, line %zu: a loading row after the unloading ones",
+                                    path, line + 1);
+            else
+                ++rows[unload];
+        }
+        if (end == NULL) break;
+        p = end + 1;
+    }
+    free(csv);
+    if (st != MFT_OK) return st;
+    MFT__RETURN_IF(rows[0] == 0 || rows[1] == 0, err, MFT_ERR_PARSE,
+                   "plot: %s: no %s rows", path, rows[0] == 0 ? "loading" : "unloading");
+    /* gnuplot counts the header line as point 0 */
+    snprintf(loading, size, "every ::1::%zu", rows[0]);
+    snprintf(unloading, size, "every ::%zu", rows[0] + 1);
+    return MFT_OK;
+}
+
 /* The loop figures: x and y columns (1-based, scaled) of a curve file. */
 typedef struct {
     const char *name, *xlabel, *ylabel, *key;
@@ -189,10 +223,11 @@ static void append_loops(mft__text *t, const loop_figure *f, const group *g, siz
             const int xc = mean ? f->x_mean : f->x_single;
             const int yc = mean ? f->y_mean : f->y_single;
             mft__text_appendf(t,
-                              "%s'../%s' using (strcol(1) eq \"loading\" ? $%d*%g : NaN):($%d*%g) "
+                              "%s'../%s' %s using ($%d*%g):($%d*%g) "
                               "with lines dt 2 lw 2 lc rgb \"black\" %s",
-                              first ? "" : ", \\\n     ", mean ? g[k].file : g[k].file0, xc,
-                              f->x_scale, yc, f->y_scale,
+                              first ? "" : ", \\\n     ", mean ? g[k].file : g[k].file0,
+                              mean ? g[k].every[0] : g[k].every0[0], xc, f->x_scale, yc,
+                              f->y_scale,
                               loading_titled ? "notitle" : "title \"loading (FT)\"");
             first = 0;
             loading_titled = 1;
@@ -229,10 +264,10 @@ static void append_loops(mft__text *t, const loop_figure *f, const group *g, siz
                 snprintf(title, sizeof title, "title \"%s\"", label);
         }
         mft__text_appendf(t,
-                          "%s'../%s' using (strcol(1) eq \"unloading\" ? $%d*%g : NaN):($%d*%g) "
-                          "with lines %s lc rgb \"%s\" %s",
-                          first ? "" : ", \\\n     ", mean ? g[k].file : g[k].file0, xc,
-                          f->x_scale, yc, f->y_scale, style, colour, title);
+                          "%s'../%s' %s using ($%d*%g):($%d*%g) with lines %s lc rgb \"%s\" %s",
+                          first ? "" : ", \\\n     ", mean ? g[k].file : g[k].file0,
+                          mean ? g[k].every[1] : g[k].every0[1], xc, f->x_scale, yc, f->y_scale,
+                          style, colour, title);
         first = 0;
     }
     mft__text_appendf(t, "\n");
@@ -279,6 +314,13 @@ mft_status mft_plot_run_folder(const char *dir, mft_plot_scripts *out, mft_error
     const size_t n = read_groups(root, g, MAX_GROUPS, err);
     cJSON_Delete(root);
     if (n == 0) return err ? err->status : MFT_ERR_PARSE;
+    for (size_t k = 0; k < n; ++k)
+        for (int which = 0; which < 2; ++which) {
+            char curve[4700];
+            snprintf(curve, sizeof curve, "%s/%s", dir, which ? g[k].file0 : g[k].file);
+            char(*every)[32] = which ? g[k].every0 : g[k].every;
+            MFT__TRY(mft__curve_phase_every(curve, every[0], every[1], sizeof every[0], err));
+        }
     MFT__TRY(mft__make_dirs(figures, err));
 
     double betas[MAX_GROUPS], loads_all[MAX_GROUPS], rates[MAX_GROUPS], loads[MAX_GROUPS];

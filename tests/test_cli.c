@@ -291,6 +291,32 @@ static void test_plot(void **state) {
     char *png = support_read_file(path);
     assert_memory_equal(png + 1, "PNG", 3);
     free(png);
+    /* the scripts read each phase's own rows (gnuplot's point 0 is the header line) */
+    snprintf(path, sizeof path, "%s/pl/figures/f_delta.gp", support_tmp);
+    char *gp = support_read_file(path);
+    snprintf(path, sizeof path, "%s/pl/curves/r0_F0_elastic.csv", support_tmp);
+    char *csv = support_read_file(path);
+    size_t loading = 0;
+    for (const char *p = strstr(csv, "\nloading,"); p != NULL; p = strstr(p + 1, "\nloading,"))
+        ++loading;
+    char want[128];
+    snprintf(want, sizeof want, "'../curves/r0_F0_elastic.csv' every ::1::%zu using", loading);
+    assert_non_null(strstr(gp, want));
+    snprintf(want, sizeof want, "'../curves/r0_F0_elastic.csv' every ::%zu using", loading + 1);
+    assert_non_null(strstr(gp, want));
+    free(gp);
+    /* a curve file whose phases are out of order is refused, naming the file and line */
+    const size_t len = strlen(csv);
+    char *bad = malloc(len + 64);
+    snprintf(bad, len + 64, "%sloading,0,0,0,0,0\n", csv);
+    support_write_file(path, bad);
+    snprintf(args, sizeof args, "plot '%s/pl'", support_tmp);
+    assert_int_equal(run_mft(args, out, sizeof out), 1);
+    assert_non_null(strstr(out, "r0_F0_elastic.csv, line"));
+    assert_non_null(strstr(out, "a loading row after the unloading ones"));
+    support_write_file(path, csv);
+    free(bad);
+    free(csv);
     /* no gnuplot on PATH */
     snprintf(args, sizeof args, "plot '%s/pl'", support_tmp);
     assert_int_equal(run_env("PATH=/nonexistent", args, out, sizeof out), 1);
