@@ -64,7 +64,9 @@ void mft__muller_path_view(const mft_muller_path *path, mft__path_view *view);
 /* mft_muller_path_solve stopped at the first node with δ̄ < delta_bar_stop (or at detachment,
  * if that comes first): the same nodes as the full solve up to there, no summary beyond the
  * start (NaN) unless it reached detachment. For evaluating a path near one approach without
- * keeping all of it. */
+ * keeping all of it. The path's own pull-off is not located (NaN in the summary): a contact's
+ * is not needed for the pull-off of a sum of contacts, and locating it was a tenth of a rough
+ * cycle. With delta_bar_stop = −∞ it is the full solve less the pull-off. */
 mft_status mft__muller_path_solve_until(mft_muller_path *path, double n, double K,
                                         double a_bar_start, double delta_bar_start, double tol,
                                         double delta_bar_stop);

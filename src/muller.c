@@ -640,7 +640,22 @@ static int locate_pull_off(mft_muller_path *path) {
 
 mft_status mft_muller_path_solve(mft_muller_path *path, double n, double K, double a_bar_start,
                                  double delta_bar_start, double tol) {
-    return mft__muller_path_solve_until(path, n, K, a_bar_start, delta_bar_start, tol, -INFINITY);
+    const mft_status st =
+        mft__muller_path_solve_until(path, n, K, a_bar_start, delta_bar_start, tol, -INFINITY);
+    if (st != MFT_OK) return st;
+    gsl_error_handler_t *old_handler = gsl_set_error_handler_off();
+    path->summary.pull_off_bar = path->summary.delta_bar_pull_off = 0.0;
+    path->summary.a_bar_pull_off = 0.0;
+    const int located = locate_pull_off(path);
+    gsl_set_error_handler(old_handler);
+    if (!located) {
+        path->summary.pull_off_bar = path->summary.delta_bar_pull_off = NAN;
+        return path_fail(path, MFT_ERR_NUMERIC,
+                         "muller: the pull-off could not be located (n = %g, K = %g, start "
+                         "a_bar = %g, delta_bar = %g)",
+                         n, K, a_bar_start, delta_bar_start);
+    }
+    return MFT_OK;
 }
 
 mft_status mft__muller_path_solve_until(mft_muller_path *path, double n, double K,
@@ -711,10 +726,7 @@ mft_status mft__muller_path_solve_until(mft_muller_path *path, double n, double 
     sum->delta_bar_detach = ya[0];
     sum->work_bar = ya[1];
     sum->steps = steps;
-    if (!locate_pull_off(path)) {
-        st = MFT_ERR_NUMERIC;
-        goto failed;
-    }
+    sum->pull_off_bar = sum->delta_bar_pull_off = sum->a_bar_pull_off = NAN; /* by the caller */
     gsl_set_error_handler(old_handler);
     return MFT_OK;
 
