@@ -114,8 +114,12 @@ void mft__text_free(mft__text *t);
  * bytes, NUL-terminated; returns the length. Exact and several times faster than snprintf. */
 #define MFT__DOUBLE_TEXT 32
 size_t mft__format_double(double x, char *buf);
-/* Appends mft__format_double's text of x. */
-void mft__text_append_double(mft__text *t, double x);
+/* The decimal text of v into buf (at least 21 bytes), NUL-terminated; returns the length. */
+size_t mft__format_size(size_t v, char *buf);
+/* Appends a CSV row: head, then the n values (mft__format_double) each after a comma (the
+ * first without one when head is empty), then tail, e.g. ",12\n". */
+void mft__text_append_row(mft__text *t, const char *head, const double *v, size_t n,
+                          const char *tail);
 
 /* Writes len bytes to path atomically: a temporary file in the same folder, flushed and
  * fsync'ed, then renamed over path. On failure nothing is left at path that was not there. */

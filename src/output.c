@@ -194,9 +194,46 @@ size_t mft__format_double(double x, char *buf) {
     return n > 0 ? (size_t)n : 0;
 }
 
-void mft__text_append_double(mft__text *t, double x) {
-    char buf[MFT__DOUBLE_TEXT];
-    mft__text_append(t, buf, mft__format_double(x, buf));
+size_t mft__format_size(size_t v, char *buf) {
+    char rev[24];
+    size_t n = 0;
+    do {
+        rev[n++] = (char)('0' + v % 10);
+        v /= 10;
+    } while (v > 0);
+    for (size_t k = 0; k < n; ++k) buf[k] = rev[n - 1 - k];
+    buf[n] = '\0';
+    return n;
+}
+
+void mft__text_append_row(mft__text *t, const char *head, const double *v, size_t n,
+                          const char *tail) {
+    const size_t head_len = strlen(head), tail_len = strlen(tail);
+    if (n > (SIZE_MAX - head_len - tail_len) / (MFT__DOUBLE_TEXT + 1)) {
+        t->failed = 1;
+        return;
+    }
+    const size_t room = head_len + n * (MFT__DOUBLE_TEXT + 1) + tail_len;
+    if (t->capacity - t->length < room) {
+        size_t cap = t->capacity ? t->capacity : 4096;
+        while (cap - t->length < room && cap <= SIZE_MAX / 2) cap *= 2;
+        mft__text_reserve(t, cap - t->length);
+    }
+    if (t->failed || t->capacity - t->length < room) {
+        t->failed = 1;
+        return;
+    }
+    /* formatted in place: no copy per value */
+    char *p = t->data + t->length;
+    memcpy(p, head, head_len);
+    p += head_len;
+    for (size_t k = 0; k < n; ++k) {
+        if (k > 0 || head_len > 0) *p++ = ',';
+        p += mft__format_double(v[k], p);
+    }
+    memcpy(p, tail, tail_len);
+    p += tail_len;
+    t->length = (size_t)(p - t->data);
 }
 
 void mft__text_free(mft__text *t) {

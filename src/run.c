@@ -85,12 +85,10 @@ static int curve_finite(mft_curve c) {
 static void append_curve(mft__text *t, const char *phase, mft_curve c) {
     for (size_t k = 0; k < c.count; ++k) {
         const double v[4] = {c.delta_m[k], c.force_N[k], c.area_m2[k], c.contact_line_m[k]};
-        mft__text_append(t, phase, strlen(phase));
-        for (int j = 0; j < 4; ++j) {
-            mft__text_append(t, ",", 1);
-            mft__text_append_double(t, v[j]);
-        }
-        mft__text_appendf(t, ",%zu\n", c.contacts[k]);
+        char tail[32] = ",";
+        const size_t len = 1 + mft__format_size(c.contacts[k], tail + 1);
+        memcpy(tail + len, "\n", 2);
+        mft__text_append_row(t, phase, v, 4, tail);
     }
 }
 
@@ -298,19 +296,13 @@ static mft_status write_mean_curves(const char *path, kept_curves *kc, unsigned 
                 resample(kc[k].v[b][0], q < 3 ? kc[k].v[b][q + 1] : kc[k].contacts[b], kc[k].n[b],
                          grid, points, b == 1, vals + ((size_t)k * 4 + (size_t)q) * points);
         for (size_t j = 0; j < points; ++j) {
-            mft__text_appendf(&t, "%s,", b == 0 ? "loading" : "unloading");
-            mft__text_append_double(&t, grid[j]);
+            double row[9] = {grid[j]};
             for (int q = 0; q < 4; ++q) {
                 for (unsigned k = 0; k < n_real; ++k)
                     col[k] = vals[((size_t)k * 4 + (size_t)q) * points + j];
-                double m, sd;
-                mean_std(col, n_real, &m, &sd);
-                mft__text_append(&t, ",", 1);
-                mft__text_append_double(&t, m);
-                mft__text_append(&t, ",", 1);
-                mft__text_append_double(&t, sd);
+                mean_std(col, n_real, &row[1 + 2 * q], &row[2 + 2 * q]);
             }
-            mft__text_appendf(&t, "\n");
+            mft__text_append_row(&t, b == 0 ? "loading" : "unloading", row, 9, "\n");
         }
     }
     free(grid);

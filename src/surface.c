@@ -766,10 +766,7 @@ mft_status mft__surface_csv_text(const mft_surface *s, mft__text *t, const char 
     mft__text_reserve(t, s->count * (4 * MFT__DOUBLE_TEXT));
     for (size_t k = 0; k < s->count && !t->failed; ++k) {
         const double v[4] = {s->x_m[k], s->y_m[k], s->height_m[k], s->radius_m[k]};
-        for (int j = 0; j < 4; ++j) {
-            mft__text_append_double(t, v[j]);
-            mft__text_append(t, j < 3 ? "," : "\n", 1);
-        }
+        mft__text_append_row(t, "", v, 4, "\n");
     }
     uselocale(previous);
     freelocale(c_locale);

@@ -45,7 +45,8 @@ static void test_random_magnitudes(void **state) {
         /* replace the low 40 bits of the mantissa by random ones */
         uint64_t b;
         memcpy(&b, &base, sizeof b);
-        b = (b & ~((UINT64_C(1) << 40) - 1)) | ((uint64_t)gsl_rng_get(r) << 8 & ((UINT64_C(1) << 40) - 1));
+        const uint64_t low40 = (UINT64_C(1) << 40) - 1;
+        b = (b & ~low40) | (((uint64_t)gsl_rng_get(r) << 8) & low40);
         double x;
         memcpy(&x, &b, sizeof x);
         check(gsl_rng_uniform(r) < 0.5 ? x : -x, &checked);
@@ -98,7 +99,8 @@ static void test_exact_ties_round_to_even(void **state) {
     gsl_rng_set(r, 11);
     size_t checked = 0, ties = 0;
     for (int i = 0; i < 400000; ++i) {
-        const int bits = 1 + (int)gsl_rng_uniform_int(r, 53), p = 1 + (int)gsl_rng_uniform_int(r, 60);
+        const int bits = 1 + (int)gsl_rng_uniform_int(r, 53);
+        const int p = 1 + (int)gsl_rng_uniform_int(r, 60);
         uint64_t a = (((uint64_t)gsl_rng_get(r) << 32) | (uint64_t)gsl_rng_get(r)) >> (64 - bits);
         a |= 1;
         const double x = ldexp((double)a, -p);
@@ -115,16 +117,26 @@ static void test_exact_ties_round_to_even(void **state) {
     assert_true(ties > 100);
 }
 
-/* The text buffer's append writes the same text. */
-static void test_text_append(void **state) {
+/* Rows of a CSV: the same text as snprintf, commas where they belong, and the integers. */
+static void test_text_rows(void **state) {
     (void)state;
     mft__text t = {0};
-    mft__text_append_double(&t, 0.1);
-    mft__text_append(&t, ",", 1);
-    mft__text_append_double(&t, -1.0 / 3.0e9);
+    const double v[3] = {0.1, -1.0 / 3.0e9, 2.0};
+    char tail[32] = ",";
+    const size_t len = 1 + mft__format_size(12345678901234567890u, tail + 1);
+    memcpy(tail + len, "\n", 2);
+    mft__text_append_row(&t, "loading", v, 3, tail);
+    mft__text_append_row(&t, "", v, 2, "\n");
+    for (int k = 0; k < 2000; ++k) mft__text_append_row(&t, "", v + 2, 1, "\n"); /* growth */
     mft__text_append(&t, "", 1);
     assert_false(t.failed);
-    assert_string_equal(t.data, "0.10000000000000001,-3.3333333333333332e-10");
+    const char *want = "loading,0.10000000000000001,-3.3333333333333332e-10,2,12345678901234567890\n"
+                       "0.10000000000000001,-3.3333333333333332e-10\n2\n2\n";
+    assert_memory_equal(t.data, want, strlen(want));
+    assert_int_equal(t.length, strlen(want) + 2 * 1998 + 1);
+    char buf[24];
+    assert_int_equal(mft__format_size(0, buf), 1);
+    assert_string_equal(buf, "0");
     mft__text_free(&t);
 }
 
@@ -134,7 +146,7 @@ int main(void) {
         cmocka_unit_test(test_random_bit_patterns),
         cmocka_unit_test(test_near_powers_of_ten),
         cmocka_unit_test(test_exact_ties_round_to_even),
-        cmocka_unit_test(test_text_append),
+        cmocka_unit_test(test_text_rows),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
