@@ -119,12 +119,13 @@ typedef struct {
     int log_fd, in_fd; /* in_fd: the pipe's write end, -1 once closed */
     char **scripts;    /* absolute paths sent to it, in order */
     size_t count, cap;
-    int broken; /* a write to it failed: it has died */
+    int broken;     /* a write to it failed: it has died */
+    off_t assigned; /* bytes of the scripts sent to it: their cost grows with their plots */
 } pool_proc;
 
 struct cli_gnuplot_pool {
     pool_proc proc[POOL_MAX_JOBS];
-    size_t jobs, next;
+    size_t jobs;
     struct sigaction old_pipe;
 };
 
@@ -187,9 +188,6 @@ static int write_all(int fd, const char *text, size_t len) {
 }
 
 int cli_gnuplot_pool_add(cli_gnuplot_pool *p, const char *script, char *why, size_t why_size) {
-    /* dealt out in turn: figures of one kind are listed together */
-    pool_proc *pp = &p->proc[p->next];
-    p->next = (p->next + 1) % p->jobs;
     char *absolute = realpath(script, NULL);
     if (absolute == NULL) {
         snprintf(why, why_size, "%s: %s", script, strerror(errno));
@@ -201,6 +199,13 @@ int cli_gnuplot_pool_add(cli_gnuplot_pool *p, const char *script, char *why, siz
         free(absolute);
         return 1;
     }
+    /* to the gnuplot with the least work so far, by the scripts' sizes (a script's length
+     * grows with its curves, and so does its drawing time) */
+    pool_proc *pp = &p->proc[0];
+    for (size_t k = 1; k < p->jobs; ++k)
+        if (p->proc[k].assigned < pp->assigned) pp = &p->proc[k];
+    struct stat st;
+    pp->assigned += stat(absolute, &st) == 0 ? st.st_size : 1024;
     if (pp->count == pp->cap) {
         const size_t cap = pp->cap ? 2 * pp->cap : 16;
         char **grown = realloc(pp->scripts, cap * sizeof *grown);
