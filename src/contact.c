@@ -102,6 +102,7 @@ struct mft_contact {
     /* kept: every node of every path; streamed (more than path_budget bytes estimated): only
      * one block's paths at a time, then the nodes around the pull-off (see unload_streamed) */
     size_t path_budget;
+    double last_release_shift_m; /* tests only (mft__contact_shift_last_release): 0 */
     int streamed;
     double bracket_lo_m, bracket_hi_m; /* streamed: the approaches the kept nodes cover */
     double *path_work_bar; /* per contact, summed in index order afterwards */
@@ -985,7 +986,11 @@ static double last_release(mft_contact *c) {
     const double *ends = gather_block_values(c, c->scalars);
     double end = c->loading.delta_max_m;
     for (size_t blk = 0; blk < c->blocks; ++blk) end = fmin(end, ends[blk]);
-    return end;
+    return end + c->last_release_shift_m;
+}
+
+void mft__contact_shift_last_release(mft_contact *c, double shift_m) {
+    c->last_release_shift_m = shift_m;
 }
 
 /* The unloading's samples: uniform in Δ from Δ_max to the last release, plus every elastic
@@ -1092,6 +1097,7 @@ static mft_status unload_streamed(mft_contact *c, mft_unloading_result *r, doubl
     if (st != MFT_OK) return st;
     path_totals(c, r, delta_end);
     if (*delta_end != guess) { /* the bound missed the last release: the grid again */
+        pr.total += hi - lo;
         m = unloading_samples(c, *delta_end, 0);
         stream_blocks(c, m, &pr, err);
         if (pr.stop) return interrupted(&pr, err);

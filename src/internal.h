@@ -87,6 +87,13 @@ double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
  * from the two previous ones (one or two Newton steps instead of six or more). */
 double mft__jkr_s_from_delta_bar_near(double delta_bar, double s_guess);
 
+/* ---- contacts (src/contact.c) ---- */
+
+/* For tests: moves the last release that streamed paths find first (last_release) by shift_m,
+ * as if its bound had missed, so that the unloading must notice and sample its grid again. */
+struct mft_contact;
+void mft__contact_shift_last_release(struct mft_contact *c, double shift_m);
+
 /* ---- figures (src/plot.c) ---- */
 
 /* gnuplot's selection of each phase of a curve file (a header line, then the loading rows,

@@ -17,6 +17,7 @@
 #include "mft/contact.h"
 #include "mft/jkr.h"
 #include "mft/muller.h"
+#include "../src/internal.h" /* mft__contact_shift_last_release */
 #include "oracle.h"
 #include "support.h"
 
@@ -784,10 +785,12 @@ static void test_streamed_paths_equal_kept(void **state) {
     mft_error err = {0};
     mft_contact *k = mft_contact_create(s, &PAPER, R_LENS, 300, &err);
     mft_contact *st = mft_contact_create(s, &PAPER, R_LENS, 300, &err);
+    mft_contact *k2 = mft_contact_create(s, &PAPER, R_LENS, 300, &err); /* kept, one rate */
     mft_contact_set_path_budget(st, 0);
     mft_loading_result Lk, Ls;
     assert_int_equal(mft_contact_load(k, F_MAX, &Lk, &err), MFT_OK);
     assert_int_equal(mft_contact_load(st, F_MAX, &Ls, &err), MFT_OK);
+    assert_int_equal(mft_contact_load(k2, F_MAX, &Lk, &err), MFT_OK);
     for (int v = 0; v < 3; ++v) {
         const double beta = mft_beta_from_velocity(&PAPER, VELOCITIES[v], V_FACTOR);
         mft_unloading_result Uk, Us;
@@ -812,6 +815,33 @@ static void test_streamed_paths_equal_kept(void **state) {
         assert_true(mft_contact_unloading_load_N(k, Uk.delta_at_pull_off_m) ==
                     mft_contact_unloading_load_N(st, Uk.delta_at_pull_off_m));
     }
+    /* a last release found first that is off either way: the grid is sampled again, to the
+     * same bits, and the progress still ends at its total */
+    for (int side = -1; side <= 1; side += 2) {
+        mft_contact *off = mft_contact_create(s, &PAPER, R_LENS, 300, &err);
+        mft_contact_set_path_budget(off, 0);
+        mft__contact_shift_last_release(off, side * 5e-9);
+        assert_int_equal(mft_contact_load(off, F_MAX, &Ls, &err), MFT_OK);
+        progress_log log = {.increasing = 1};
+        mft_contact_set_progress(off, log_progress, &log);
+        const double beta = mft_beta_from_velocity(&PAPER, VELOCITIES[2], V_FACTOR);
+        mft_unloading_result Uk, Us;
+        assert_int_equal(mft_contact_unload(k2, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &Uk, &err),
+                         MFT_OK);
+        assert_int_equal(mft_contact_unload(off, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &Us, &err),
+                         MFT_OK);
+        assert_memory_equal(&Uk, &Us, sizeof Uk);
+        const mft_curve ck = mft_contact_unloading_curve(k2), cs = mft_contact_unloading_curve(off);
+        assert_int_equal(ck.count, cs.count);
+        assert_memory_equal(ck.delta_m, cs.delta_m, ck.count * sizeof(double));
+        assert_memory_equal(ck.force_N, cs.force_N, ck.count * sizeof(double));
+        /* three rounds: the blocks, the blocks again on the right grid, the pull-off's window */
+        assert_true(log.increasing);
+        assert_int_equal(log.total, 3 * Ls.contacts_at_max);
+        assert_int_equal(log.last_done, log.total);
+        mft_contact_free(off);
+    }
+    mft_contact_free(k2);
     mft_contact_free(k);
     mft_contact_free(st);
     mft_surface_free(s);
