@@ -757,6 +757,23 @@ static void test_split_cycle_equals_unsplit(void **state) {
  * give the kept paths' results to the last bit: unsplit and split into 2 and 3 parts, with
  * blocks of 64 so that a part streams several blocks; and the load anywhere on the branch
  * (inside the kept neighbourhood and outside, where the paths are integrated again). */
+/* Unloads both viscoelastically at beta: the same result and curves, bit for bit (*U: a's). */
+static void assert_same_unloading(mft_contact *a, mft_contact *b, double beta,
+                                  mft_unloading_result *U) {
+    mft_error err = {0};
+    mft_unloading_result Ub;
+    assert_int_equal(mft_contact_unload(a, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, U, &err),
+                     MFT_OK);
+    assert_int_equal(mft_contact_unload(b, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &Ub, &err),
+                     MFT_OK);
+    assert_memory_equal(U, &Ub, sizeof Ub);
+    const mft_curve ca = mft_contact_unloading_curve(a), cb = mft_contact_unloading_curve(b);
+    assert_int_equal(ca.count, cb.count);
+    assert_memory_equal(ca.delta_m, cb.delta_m, ca.count * sizeof(double));
+    assert_memory_equal(ca.force_N, cb.force_N, ca.count * sizeof(double));
+    assert_memory_equal(ca.area_m2, cb.area_m2, ca.count * sizeof(double));
+}
+
 static void test_streamed_paths_equal_kept(void **state) {
     (void)state;
     mft_surface *s = paper_random(5e-3, 11);
@@ -785,24 +802,14 @@ static void test_streamed_paths_equal_kept(void **state) {
     mft_error err = {0};
     mft_contact *k = mft_contact_create(s, &PAPER, R_LENS, 300, &err);
     mft_contact *st = mft_contact_create(s, &PAPER, R_LENS, 300, &err);
-    mft_contact *k2 = mft_contact_create(s, &PAPER, R_LENS, 300, &err); /* kept, one rate */
     mft_contact_set_path_budget(st, 0);
     mft_loading_result Lk, Ls;
     assert_int_equal(mft_contact_load(k, F_MAX, &Lk, &err), MFT_OK);
     assert_int_equal(mft_contact_load(st, F_MAX, &Ls, &err), MFT_OK);
-    assert_int_equal(mft_contact_load(k2, F_MAX, &Lk, &err), MFT_OK);
     for (int v = 0; v < 3; ++v) {
         const double beta = mft_beta_from_velocity(&PAPER, VELOCITIES[v], V_FACTOR);
-        mft_unloading_result Uk, Us;
-        assert_int_equal(mft_contact_unload(k, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &Uk, &err),
-                         MFT_OK);
-        assert_int_equal(mft_contact_unload(st, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &Us, &err),
-                         MFT_OK);
-        assert_memory_equal(&Uk, &Us, sizeof Uk);
-        const mft_curve ck = mft_contact_unloading_curve(k), cs = mft_contact_unloading_curve(st);
-        assert_int_equal(ck.count, cs.count);
-        assert_memory_equal(ck.force_N, cs.force_N, ck.count * sizeof(double));
-        assert_memory_equal(ck.area_m2, cs.area_m2, ck.count * sizeof(double));
+        mft_unloading_result Uk;
+        assert_same_unloading(k, st, beta, &Uk);
         size_t outside = 0;
         for (int q = 0; q <= 40; ++q) {
             const double x = Uk.delta_at_release_m +
@@ -824,24 +831,14 @@ static void test_streamed_paths_equal_kept(void **state) {
         assert_int_equal(mft_contact_load(off, F_MAX, &Ls, &err), MFT_OK);
         progress_log log = {.increasing = 1};
         mft_contact_set_progress(off, log_progress, &log);
-        const double beta = mft_beta_from_velocity(&PAPER, VELOCITIES[2], V_FACTOR);
-        mft_unloading_result Uk, Us;
-        assert_int_equal(mft_contact_unload(k2, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &Uk, &err),
-                         MFT_OK);
-        assert_int_equal(mft_contact_unload(off, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &Us, &err),
-                         MFT_OK);
-        assert_memory_equal(&Uk, &Us, sizeof Uk);
-        const mft_curve ck = mft_contact_unloading_curve(k2), cs = mft_contact_unloading_curve(off);
-        assert_int_equal(ck.count, cs.count);
-        assert_memory_equal(ck.delta_m, cs.delta_m, ck.count * sizeof(double));
-        assert_memory_equal(ck.force_N, cs.force_N, ck.count * sizeof(double));
+        mft_unloading_result U;
+        assert_same_unloading(k, off, mft_beta_from_velocity(&PAPER, VELOCITIES[2], V_FACTOR), &U);
         /* three rounds: the blocks, the blocks again on the right grid, the pull-off's window */
         assert_true(log.increasing);
         assert_int_equal(log.total, 3 * Ls.contacts_at_max);
         assert_int_equal(log.last_done, log.total);
         mft_contact_free(off);
     }
-    mft_contact_free(k2);
     mft_contact_free(k);
     mft_contact_free(st);
     mft_surface_free(s);
