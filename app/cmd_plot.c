@@ -69,10 +69,13 @@ int cli_figures_end(cli_figures *f, int quiet) {
     }
     int rc = EXIT_OK;
     char why[2048] = "";
-    if (f->pool != NULL && cli_gnuplot_pool_close(f->pool, why, sizeof why) != 0 &&
+    if (f->pool != NULL && cli_gnuplot_pool_close(f->pool, cli_interrupted, why, sizeof why) != 0 &&
         f->why[0] == '\0')
         snprintf(f->why, sizeof f->why, "%s", why);
-    if (f->why[0] != '\0') {
+    if (cli_interrupted()) {
+        rc = EXIT_FAILURE_RUN;
+        cli_error("plot: interrupted: the figures are not all drawn");
+    } else if (f->why[0] != '\0') {
         cli_error("plot: %s", f->why);
         rc = EXIT_FAILURE_RUN;
     }

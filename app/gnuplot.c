@@ -68,17 +68,11 @@ static int gnuplot_spawn(char *const *argv, int in_fd, pid_t *pid, int *log_fd, 
     return 0;
 }
 
-/* Waits for a started gnuplot and closes its log: 0 when it succeeded, else 1 with its output
- * (or what went wrong) in why. */
-static int gnuplot_wait(pid_t pid, int log_fd, char *why, size_t why_size) {
-    int status = 0, result = 0;
-    pid_t got;
-    while ((got = waitpid(pid, &status, 0)) < 0 && errno == EINTR) {
-    }
-    if (got < 0) {
-        snprintf(why, why_size, "waiting for gnuplot: %s", strerror(errno));
-        result = 1;
-    } else if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
+/* A finished gnuplot's exit status (from waitpid); closes its log: 0 when it succeeded, else 1
+ * with its output in why. */
+static int gnuplot_status(int status, int log_fd, char *why, size_t why_size) {
+    int result = 0;
+    if (!(WIFEXITED(status) && WEXITSTATUS(status) == 0)) {
         result = 1;
         const ssize_t n = pread(log_fd, why, why_size ? why_size - 1 : 0, 0);
         if (why_size) why[n > 0 ? n : 0] = '\0';
@@ -86,6 +80,21 @@ static int gnuplot_wait(pid_t pid, int log_fd, char *why, size_t why_size) {
     }
     close(log_fd);
     return result;
+}
+
+/* Waits for a started gnuplot and closes its log: 0 when it succeeded, else 1 with its output
+ * (or what went wrong) in why. */
+static int gnuplot_wait(pid_t pid, int log_fd, char *why, size_t why_size) {
+    int status = 0;
+    pid_t got;
+    while ((got = waitpid(pid, &status, 0)) < 0 && errno == EINTR) {
+    }
+    if (got < 0) {
+        snprintf(why, why_size, "waiting for gnuplot: %s", strerror(errno));
+        close(log_fd);
+        return 1;
+    }
+    return gnuplot_status(status, log_fd, why, why_size);
 }
 
 /* `gnuplot SCRIPT`, waited for: 0, or 1 with its output in why. */
@@ -121,6 +130,7 @@ typedef struct {
     size_t count, cap;
     int broken;     /* a write to it failed: it has died */
     off_t assigned; /* bytes of the scripts sent to it: their cost grows with their plots */
+    int status;     /* its exit status, once waited for */
 } pool_proc;
 
 struct cli_gnuplot_pool {
@@ -146,6 +156,8 @@ static int pool_proc_start(pool_proc *pp, char *why, size_t why_size) {
     return 0;
 }
 
+static int stop_now(void) { return 1; }
+
 int cli_gnuplot_pool_open(cli_gnuplot_pool **out, size_t jobs, char *why, size_t why_size) {
     *out = NULL;
     if (why_size) why[0] = '\0';
@@ -168,7 +180,7 @@ int cli_gnuplot_pool_open(cli_gnuplot_pool **out, size_t jobs, char *why, size_t
     for (; p->jobs < jobs; ++p->jobs) {
         if (pool_proc_start(&p->proc[p->jobs], why, why_size) != 0) {
             char ignored[64];
-            cli_gnuplot_pool_close(p, ignored, sizeof ignored);
+            cli_gnuplot_pool_close(p, stop_now, ignored, sizeof ignored);
             return 1;
         }
     }
@@ -226,11 +238,47 @@ int cli_gnuplot_pool_add(cli_gnuplot_pool *p, const char *script, char *why, siz
     return 0;
 }
 
-int cli_gnuplot_pool_close(cli_gnuplot_pool *p, char *why, size_t why_size) {
+/* Frees a pool whose gnuplots have exited; returns result. */
+static int pool_free(cli_gnuplot_pool *p, int result) {
+    for (size_t k = 0; k < p->jobs; ++k) {
+        for (size_t j = 0; j < p->proc[k].count; ++j) free(p->proc[k].scripts[j]);
+        free(p->proc[k].scripts);
+    }
+    sigaction(SIGPIPE, &p->old_pipe, NULL);
+    free(p);
+    return result;
+}
+
+/* Stops the pool's gnuplots (SIGTERM), once. */
+static void pool_kill(cli_gnuplot_pool *p, int *killed) {
+    if (*killed) return;
+    *killed = 1;
+    for (size_t k = 0; k < p->jobs; ++k) kill(p->proc[k].pid, SIGTERM);
+}
+
+int cli_gnuplot_pool_close(cli_gnuplot_pool *p, int (*interrupted)(void), char *why,
+                           size_t why_size) {
     if (why_size) why[0] = '\0';
+    int killed = 0;
     for (size_t k = 0; k < p->jobs; ++k) {
         close(p->proc[k].in_fd); /* end of its input: it exits after the last figure */
         p->proc[k].in_fd = -1;
+    }
+    /* interrupted, now or while waiting (a signal ends waitpid with EINTR): the gnuplots are
+     * stopped, and no figure is waited for or drawn again */
+    for (size_t k = 0; k < p->jobs; ++k) {
+        pool_proc *pp = &p->proc[k];
+        int status = -1; /* a failure, if waitpid fails */
+        for (;;) {
+            if (interrupted != NULL && interrupted()) pool_kill(p, &killed);
+            if (waitpid(pp->pid, &status, 0) >= 0 || errno != EINTR) break;
+        }
+        pp->status = status;
+    }
+    if (interrupted != NULL && interrupted()) {
+        for (size_t k = 0; k < p->jobs; ++k) close(p->proc[k].log_fd);
+        snprintf(why, why_size, "interrupted");
+        return pool_free(p, 1);
     }
     /* wait for every gnuplot; the first that failed has its scripts run again one at a time */
     pool_proc *failed = NULL;
@@ -238,7 +286,7 @@ int cli_gnuplot_pool_close(cli_gnuplot_pool *p, char *why, size_t why_size) {
     for (size_t k = 0; k < p->jobs; ++k) {
         pool_proc *pp = &p->proc[k];
         char job_why[2048] = "";
-        const int bad = gnuplot_wait(pp->pid, pp->log_fd, job_why, sizeof job_why) != 0;
+        const int bad = gnuplot_status(pp->status, pp->log_fd, job_why, sizeof job_why) != 0;
         if (!bad && pp->broken) snprintf(job_why, sizeof job_why, "gnuplot stopped early");
         if ((bad || pp->broken) && pp->count > 0 && failed == NULL) {
             failed = pp;
@@ -260,11 +308,5 @@ int cli_gnuplot_pool_close(cli_gnuplot_pool *p, char *why, size_t why_size) {
         }
         snprintf(why, why_size, "%s: %s", culprit, message);
     }
-    for (size_t k = 0; k < p->jobs; ++k) {
-        for (size_t j = 0; j < p->proc[k].count; ++j) free(p->proc[k].scripts[j]);
-        free(p->proc[k].scripts);
-    }
-    sigaction(SIGPIPE, &p->old_pipe, NULL);
-    free(p);
-    return failed != NULL;
+    return pool_free(p, failed != NULL);
 }

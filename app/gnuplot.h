@@ -30,7 +30,10 @@ int cli_gnuplot_pool_add(cli_gnuplot_pool *pool, const char *script, char *why,
 
 /* Waits for every figure and frees the pool: 0 when every gnuplot succeeded, else 1 with
  * "SCRIPT: gnuplot's message" in why (the failed gnuplot's scripts are run again one at a
- * time to find the first that fails). */
-int cli_gnuplot_pool_close(cli_gnuplot_pool *pool, char *why, size_t why_size);
+ * time to find the first that fails). When interrupted (may be NULL) answers non-zero, before
+ * or while it waits, the gnuplots are stopped (SIGTERM), nothing is drawn again, and it
+ * returns 1 with "interrupted". */
+int cli_gnuplot_pool_close(cli_gnuplot_pool *pool, int (*interrupted)(void), char *why,
+                           size_t why_size);
 
 #endif
