@@ -487,9 +487,10 @@ static mft_status integrate_phase(mft_muller_path *path, enum phase ph, double t
         double shrink = 0.5;
         if (ok) {
             if (!push_node(path, a, d, ph, switching)) return MFT_ERR_NOMEM;
-            /* the estimate scales as the fourth power of the step (cubic Hermite's error) */
+            /* the estimate scales as the fourth power of the step (cubic Hermite's error);
+             * the fourth root by two square roots, several times cheaper than pow */
             const double e = interval_interpolation_error(path, ph);
-            const double factor = e > 0.0 ? 0.9 * pow(dense_tol / e, 0.25) : 4.0;
+            const double factor = e > 0.0 ? 0.9 * sqrt(sqrt(dense_tol / e)) : 4.0;
             h_dense = (t - t_prev) * fmin(4.0, factor);
             if (e > dense_tol) {
                 path->count--;
