@@ -18,13 +18,14 @@ int cmd_plot(int argc, char **argv);
 int cmd_paper(int argc, char **argv);
 int cmd_fit(int argc, char **argv);
 
-/* Figures drawn while the rest is computed: begin starts one gnuplot per core, add hands it
+/* Figures drawn while the rest is computed: begin starts one gnuplot per core (at most
+ * `expected`, the number of figures to come, when known: else 0), add hands it
  * the written scripts of a set (the set must live until end), end waits for every figure,
  * prints one line per figure on stderr unless quiet and returns EXIT_OK, or EXIT_FAILURE_RUN
  * after printing why (gnuplot missing or failing, naming the script). begin may return NULL
  * (out of memory): add ignores it and end reports it. */
 typedef struct cli_figures cli_figures;
-cli_figures *cli_figures_begin(void);
+cli_figures *cli_figures_begin(size_t expected);
 void cli_figures_add(cli_figures *f, const mft_plot_scripts *set);
 int cli_figures_end(cli_figures *f, int quiet);
 

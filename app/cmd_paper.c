@@ -98,7 +98,7 @@ int cmd_paper(int argc, char **argv) {
         cli_error("out of memory");
         return EXIT_FAILURE_RUN;
     }
-    cli_figures *figures = cli_figures_begin();
+    cli_figures *figures = cli_figures_begin(0);
     /* the runs that the cross-run figures read come first: those figures are drawn while the
      * others compute */
     size_t n_compared = 0, i = 0;

@@ -34,13 +34,13 @@ struct cli_figures {
     size_t count, cap;
 };
 
-cli_figures *cli_figures_begin(void) {
+cli_figures *cli_figures_begin(size_t expected) {
     cli_figures *f = calloc(1, sizeof *f);
     if (f == NULL) return NULL;
     const long cores = sysconf(_SC_NPROCESSORS_ONLN);
-    if (cli_gnuplot_pool_open(&f->pool, cores > 0 ? (size_t)cores : 1, f->why, sizeof f->why) !=
-        0)
-        f->pool = NULL;
+    size_t jobs = cores > 0 ? (size_t)cores : 1;
+    if (expected > 0 && expected < jobs) jobs = expected;
+    if (cli_gnuplot_pool_open(&f->pool, jobs, f->why, sizeof f->why) != 0) f->pool = NULL;
     return f;
 }
 
@@ -89,7 +89,9 @@ int cli_figures_end(cli_figures *f, int quiet) {
 }
 
 int cli_render_all(const mft_plot_scripts *sets, size_t n_sets, int quiet) {
-    cli_figures *f = cli_figures_begin();
+    size_t count = 0;
+    for (size_t s = 0; s < n_sets; ++s) count += sets[s].count;
+    cli_figures *f = cli_figures_begin(count ? count : 1);
     for (size_t s = 0; s < n_sets; ++s) cli_figures_add(f, &sets[s]);
     return cli_figures_end(f, quiet);
 }

@@ -57,7 +57,16 @@ static int gnuplot_spawn(char *const *argv, int in_fd, pid_t *pid, int *log_fd, 
         posix_spawn_file_actions_addopen(&fa, 0, "/dev/null", O_RDONLY, 0);
     posix_spawn_file_actions_adddup2(&fa, fd, 1);
     posix_spawn_file_actions_adddup2(&fa, fd, 2);
-    const int rc = posix_spawnp(pid, "gnuplot", &fa, NULL, argv, environ);
+    /* the pool ignores SIGPIPE while it is open; gnuplot gets the default back */
+    posix_spawnattr_t attr;
+    posix_spawnattr_init(&attr);
+    sigset_t defaults;
+    sigemptyset(&defaults);
+    sigaddset(&defaults, SIGPIPE);
+    posix_spawnattr_setsigdefault(&attr, &defaults);
+    posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGDEF);
+    const int rc = posix_spawnp(pid, "gnuplot", &fa, &attr, argv, environ);
+    posix_spawnattr_destroy(&attr);
     posix_spawn_file_actions_destroy(&fa);
     if (rc != 0) {
         snprintf(why, why_size, "cannot start gnuplot: %s", strerror(rc));
@@ -76,10 +85,25 @@ static int gnuplot_status(int status, int log_fd, char *why, size_t why_size) {
         result = 1;
         const ssize_t n = pread(log_fd, why, why_size ? why_size - 1 : 0, 0);
         if (why_size) why[n > 0 ? n : 0] = '\0';
-        if (n <= 0) snprintf(why, why_size, "gnuplot failed");
+        if (n <= 0 && WIFSIGNALED(status))
+            snprintf(why, why_size, "gnuplot was killed by signal %d", WTERMSIG(status));
+        else if (n <= 0)
+            snprintf(why, why_size, "gnuplot failed");
     }
     close(log_fd);
     return result;
+}
+
+/* Whether a gnuplot's log ends with what its last command printed. */
+static int log_ends_with(int log_fd, const char *mark) {
+    char tail[256];
+    struct stat st;
+    if (fstat(log_fd, &st) != 0) return 0;
+    const off_t from = st.st_size > (off_t)sizeof tail - 1 ? st.st_size - (off_t)sizeof tail + 1 : 0;
+    const ssize_t n = pread(log_fd, tail, sizeof tail - 1, from);
+    if (n <= 0) return 0;
+    tail[n] = '\0';
+    return strstr(tail, mark) != NULL;
 }
 
 /* Waits for a started gnuplot and closes its log: 0 when it succeeded, else 1 with its output
@@ -118,6 +142,7 @@ int cli_gnuplot_run(const char *script_path, char *why, size_t why_size) {
 /* ---- a pool of gnuplots fed scripts as they are written ------------------------------ */
 
 enum { POOL_MAX_JOBS = 16 };
+#define END_MARK "mft: end of the figures"
 
 /* One gnuplot reading `load '<script>'` and `reset` lines from a pipe on its standard input:
  * it starts once and draws figures while the rest is still being computed. Piped, gnuplot
@@ -213,9 +238,11 @@ int cli_gnuplot_pool_add(cli_gnuplot_pool *p, const char *script, char *why, siz
     }
     /* to the gnuplot with the least work so far, by the scripts' sizes (a script's length
      * grows with its curves, and so does its drawing time) */
-    pool_proc *pp = &p->proc[0];
-    for (size_t k = 1; k < p->jobs; ++k)
-        if (p->proc[k].assigned < pp->assigned) pp = &p->proc[k];
+    pool_proc *pp = NULL; /* a gnuplot that died gets no more (unless all have) */
+    for (size_t k = 0; k < p->jobs; ++k)
+        if (pp == NULL || (pp->broken && !p->proc[k].broken) ||
+            (pp->broken == p->proc[k].broken && p->proc[k].assigned < pp->assigned))
+            pp = &p->proc[k];
     struct stat st;
     pp->assigned += stat(absolute, &st) == 0 ? st.st_size : 1024;
     if (pp->count == pp->cap) {
@@ -253,7 +280,8 @@ static int pool_free(cli_gnuplot_pool *p, int result) {
 static void pool_kill(cli_gnuplot_pool *p, int *killed) {
     if (*killed) return;
     *killed = 1;
-    for (size_t k = 0; k < p->jobs; ++k) kill(p->proc[k].pid, SIGTERM);
+    for (size_t k = 0; k < p->jobs; ++k)
+        if (p->proc[k].pid > 0) kill(p->proc[k].pid, SIGTERM); /* not the reaped ones */
 }
 
 int cli_gnuplot_pool_close(cli_gnuplot_pool *p, int (*interrupted)(void), char *why,
@@ -261,8 +289,13 @@ int cli_gnuplot_pool_close(cli_gnuplot_pool *p, int (*interrupted)(void), char *
     if (why_size) why[0] = '\0';
     int killed = 0;
     for (size_t k = 0; k < p->jobs; ++k) {
-        close(p->proc[k].in_fd); /* end of its input: it exits after the last figure */
-        p->proc[k].in_fd = -1;
+        pool_proc *pp = &p->proc[k];
+        /* its last command prints a mark into its log: a gnuplot that exits 0 before reading
+         * all of its input is caught too */
+        static const char last[] = "print \"" END_MARK "\"\n";
+        if (!pp->broken && write_all(pp->in_fd, last, sizeof last - 1)) pp->broken = 1;
+        close(pp->in_fd); /* end of its input: it exits after the last figure */
+        pp->in_fd = -1;
     }
     /* interrupted, now or while waiting (a signal ends waitpid with EINTR): the gnuplots are
      * stopped, and no figure is waited for or drawn again */
@@ -274,6 +307,7 @@ int cli_gnuplot_pool_close(cli_gnuplot_pool *p, int (*interrupted)(void), char *
             if (waitpid(pp->pid, &status, 0) >= 0 || errno != EINTR) break;
         }
         pp->status = status;
+        pp->pid = 0; /* reaped: its pid may be another process's now */
     }
     if (interrupted != NULL && interrupted()) {
         for (size_t k = 0; k < p->jobs; ++k) close(p->proc[k].log_fd);
@@ -286,27 +320,27 @@ int cli_gnuplot_pool_close(cli_gnuplot_pool *p, int (*interrupted)(void), char *
     for (size_t k = 0; k < p->jobs; ++k) {
         pool_proc *pp = &p->proc[k];
         char job_why[2048] = "";
+        const int complete = log_ends_with(pp->log_fd, END_MARK);
         const int bad = gnuplot_status(pp->status, pp->log_fd, job_why, sizeof job_why) != 0;
-        if (!bad && pp->broken) snprintf(job_why, sizeof job_why, "gnuplot stopped early");
-        if ((bad || pp->broken) && pp->count > 0 && failed == NULL) {
+        if (!bad && (pp->broken || !complete))
+            snprintf(job_why, sizeof job_why, "gnuplot stopped before the end of its input");
+        if ((bad || pp->broken || !complete) && pp->count > 0 && failed == NULL) {
             failed = pp;
             snprintf(failed_why, sizeof failed_why, "%s", job_why);
         }
     }
     if (failed != NULL) {
         /* if every script succeeds alone, the process's own failure is reported */
-        const char *culprit = failed->scripts[0];
-        const char *message = failed_why;
+        snprintf(why, why_size, "a gnuplot drawing %zu figures (the first %s) failed, though each "
+                 "alone succeeds: %s", failed->count, failed->scripts[0], failed_why);
         char one_why[2048];
         for (size_t k = 0; k < failed->count; ++k) {
             const char *one = failed->scripts[k];
             if (gnuplot_run_one(one, one_why, sizeof one_why) != 0) {
-                culprit = one;
-                message = one_why;
+                snprintf(why, why_size, "%s: %s", one, one_why);
                 break;
             }
         }
-        snprintf(why, why_size, "%s: %s", culprit, message);
     }
     return pool_free(p, failed != NULL);
 }

@@ -954,8 +954,9 @@ static double last_release(mft_contact *c) {
         const double K = mft_muller_K(&c->material, c->radius_m[slowest], c->beta);
         const double d_bar = (c->loading.delta_max_m - c->gap_m[deepest]) / c->delta0_m[deepest];
         double bound = -INFINITY;
-        if (mft_muller_path_solve(c->solvers[0], c->material.gent_schultz_n, K,
-                                  c->a_max_bar[deepest], d_bar, c->tol) == MFT_OK)
+        if (mft__muller_path_solve_until(c->solvers[0], c->material.gent_schultz_n, K,
+                                         c->a_max_bar[deepest], d_bar, c->tol,
+                                         -INFINITY) == MFT_OK)
             bound = mft_muller_path_summary(c->solvers[0])->delta_bar_detach;
         size_t first = lo;
         for (size_t i = lo; i < hi; ++i)
@@ -1101,6 +1102,7 @@ static mft_status unload_streamed(mft_contact *c, mft_unloading_result *r, doubl
         m = unloading_samples(c, *delta_end, 0);
         stream_blocks(c, m, &pr, err);
         if (pr.stop) return interrupted(&pr, err);
+        if ((st = gather_failure(c, &pr, err)) != MFT_OK) return st;
     }
     sample_sums(c, m, c->sample_totals);
     /* the nodes around the lowest sample, for the pull-off's minimiser */

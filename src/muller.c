@@ -649,13 +649,11 @@ mft_status mft_muller_path_solve(mft_muller_path *path, double n, double K, doub
     path->summary.a_bar_pull_off = 0.0;
     const int located = locate_pull_off(path);
     gsl_set_error_handler(old_handler);
-    if (!located) {
-        path->summary.pull_off_bar = path->summary.delta_bar_pull_off = NAN;
+    if (!located) /* a failed solve: no nodes, the summary zeroed */
         return path_fail(path, MFT_ERR_NUMERIC,
                          "muller: the pull-off could not be located (n = %g, K = %g, start "
                          "a_bar = %g, delta_bar = %g)",
                          n, K, a_bar_start, delta_bar_start);
-    }
     return MFT_OK;
 }
 

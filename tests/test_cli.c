@@ -344,6 +344,14 @@ static void test_plot(void **state) {
     snprintf(args, sizeof args, "plot '%s/pl'", support_tmp);
     assert_int_equal(run_env(env, args, out, sizeof out), 1);
     assert_non_null(strstr(out, "f_delta.gp: fake failure"));
+    /* a gnuplot that exits 0 before reading its input is caught too (no end mark in its
+     * log), though every script succeeds alone */
+    f = fopen(path, "w");
+    assert_non_null(f);
+    fprintf(f, "#!/bin/sh\nif [ $# -eq 0 ]; then exit 0; fi\nexec /usr/bin/gnuplot \"$@\"\n");
+    fclose(f);
+    assert_int_equal(run_env(env, args, out, sizeof out), 1);
+    assert_non_null(strstr(out, "stopped before the end of its input"));
 }
 
 /* mft paper end to end: every run, the cross-run figures and the report. */
