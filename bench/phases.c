@@ -4,7 +4,8 @@
  * Usage: bench_phases SCENARIO SURFACE.csv [--streamed]
  * Loads the lens on the asperities of SURFACE.csv with the scenario's material, lens, first
  * max_load and curve points, then unloads elastically and viscoelastically at the scenario's
- * first velocity (its velocity factor) and prints the seconds of each phase and the pull-offs.
+ * first velocity (its velocity factor) and prints the seconds of each phase, the mean number
+ * of accepted integration steps of a contact's path and the pull-offs.
  * --streamed streams the Muller paths (path budget 0) instead of keeping them. For the
  * benchmark's 10^5 caps: bench.sh's scenario (bench/bench.sh), its surface from
  * `build/mft surface b.ini -o s.csv`, then
@@ -63,9 +64,10 @@ int main(int argc, char **argv) {
         return fail("viscoelastic unloading", &err);
     const double t5 = seconds();
     printf("%zu contacts, paths %s: read %.2f s, create %.2f s, loading %.2f s, elastic %.2f s, "
-           "viscoelastic %.2f s; pull-offs %.12g N, %.12g N\n",
+           "viscoelastic %.2f s (%.1f steps a path); pull-offs %.12g N, %.12g N\n",
            L.contacts_at_max, argc == 4 ? "streamed" : "kept", t1 - t0, t2 - t1, t3 - t2,
-           t4 - t3, t5 - t4, E.pull_off_N, V.pull_off_N);
+           t4 - t3, t5 - t4, (double)V.integration_steps / (double)L.contacts_at_max,
+           E.pull_off_N, V.pull_off_N);
     mft_contact_free(c);
     mft_surface_free(s);
     free(sc);
