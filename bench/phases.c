@@ -6,10 +6,12 @@
  * max_load and curve points, then unloads elastically and viscoelastically at the scenario's
  * first velocity (its velocity factor) and prints the seconds of each phase, the mean number
  * of accepted integration steps of a contact's path and the pull-offs.
- * --streamed streams the Muller paths (path budget 0) instead of keeping them. For the
+ * --streamed streams the Muller paths (path budget 0); without it every path is kept (budget
+ * SIZE_MAX: ~2.4 kB a contact, 2.3 GB at 10^6 caps), whatever the default would do. For the
  * benchmark's 10^5 caps: bench.sh's scenario (bench/bench.sh), its surface from
  * `build/mft surface b.ini -o s.csv`, then
  *   cmake --build build --target bench_phases && build/bench_phases b.ini s.csv */
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -48,7 +50,8 @@ int main(int argc, char **argv) {
     mft_contact *c = mft_contact_create(s, &sc->material, sc->indenter_radius_m,
                                         sc->output.curve_points, &err);
     if (c == NULL) return fail("contact", &err);
-    if (argc == 4) mft_contact_set_path_budget(c, 0);
+    /* streamed: budget 0; else every path kept, whatever the default budget would do */
+    mft_contact_set_path_budget(c, argc == 4 ? 0 : SIZE_MAX);
     mft_loading_result L;
     mft_unloading_result E, V;
     const double t2 = seconds();
