@@ -479,7 +479,8 @@ static void sample_partials(const mft_contact *c, enum branch b, const double *x
         size_t lo, hi;
         block_range(c, lb, n, &lo, &hi);
         for (size_t i = lo; i < hi; ++i) {
-            double s1 = 0.0, s2 = 0.0; /* the JKR branch's last two s = ā^(1/2) */
+            double sp[4] = {0.0, 0.0, 0.0, 0.0}; /* the JKR branch's last s = ā^(1/2) */
+            int known = 0;                        /* how many of them */
             mft__path_cursor cursor = {0};
             mft__path_view v = {0};
             if (b == BRANCH_VISCOELASTIC) v = path_of(c, i);
@@ -499,12 +500,19 @@ static void sample_partials(const mft_contact *c, enum branch b, const double *x
                 if (b == BRANCH_VISCOELASTIC) {
                     a_bar = mft__path_view_a_bar_at(&v, d_bar, &cursor);
                 } else {
-                    /* samples are evenly spaced: extrapolate s linearly from the last two */
-                    const double s = mft__jkr_s_from_delta_bar_near(
-                        d_bar, s2 > 0.0 ? 2.0 * s1 - s2 : s1);
+                    /* samples are evenly spaced: extrapolate s from the last four (cubic:
+                     * within ~1e-10 of the root, one Newton step), fewer at first */
+                    const double guess =
+                        known >= 4 ? 4.0 * sp[0] - 6.0 * sp[1] + 4.0 * sp[2] - sp[3]
+                        : known >= 2 ? 2.0 * sp[0] - sp[1]
+                                     : sp[0];
+                    const double s = mft__jkr_s_from_delta_bar_near(d_bar, guess);
                     a_bar = s * s;
-                    s2 = s1;
-                    s1 = s;
+                    sp[3] = sp[2];
+                    sp[2] = sp[1];
+                    sp[1] = sp[0];
+                    sp[0] = s;
+                    ++known;
                 }
                 if (!(a_bar > 0.0)) continue;
                 add_contact(c, i, a_bar, d_bar, &acc[j - j0]);
