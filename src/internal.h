@@ -48,9 +48,10 @@ typedef struct {
 } mft__muller_law;
 mft__muller_law mft__muller_law_make(double n, double K, double tol); /* tol 0: the default */
 
-/* Read-only view of a Muller path's nodes (ā, δ̄) and its law: the dense output is a quintic
- * Hermite interpolant of ā(δ̄) before switch_index and of δ̄(ā) from it on, with the nodes'
- * first and second derivatives recomputed from the law, bit for bit those of the solve. Lets a
+/* Read-only view of a Muller path's nodes (ā, δ̄) and its law: the dense output is a septic
+ * Hermite interpolant (quintic where a node has no third derivative) of ā(δ̄) before
+ * switch_index and of δ̄(ā) from it on, with the nodes' first to third derivatives recomputed
+ * from the law, bit for bit those of the solve. Lets a
  * caller keep many paths in a compact store (two doubles a node). */
 typedef struct mft_muller_path mft_muller_path;
 typedef struct {
@@ -77,7 +78,7 @@ double mft__path_view_a_bar(const mft__path_view *path, double delta_bar);
 typedef struct {
     size_t k;
     int valid;
-    double y1[2], y2[2]; /* derivatives at nodes k and k + 1 for interval k's phase */
+    double y1[2], y2[2], y3[2]; /* derivatives at nodes k and k + 1 for interval k's phase */
 } mft__path_cursor;
 double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
                                mft__path_cursor *cursor);

@@ -243,6 +243,122 @@ static void test_compact_view_is_the_path(void **state) {
     }
 }
 
+/* The derivatives a path view computes at a node (those of the trajectory through it) for
+ * three nodes on a tightly solved path at x − ε, x, x + ε (x = δ̄ in phase D, ā in phase A).
+ * base and switch_index put every interval in one phase with no switch node. */
+static void derivatives_at_three(const mft_muller_path *r, mft__muller_law law, int phase_a,
+                                 double x, double eps, double y2[3], double *y3_mid) {
+    double na[3], nd[3];
+    for (int q = 0; q < 3; ++q) { /* descending along the path */
+        const double xq = x + eps * (1 - q);
+        if (phase_a) {
+            na[q] = xq;
+            /* δ̄ at ā = xq: invert the dense output by bisection */
+            double lo = mft_muller_path_summary(r)->delta_bar_detach, hi = 10.0;
+            for (int it = 0; it < 200; ++it) {
+                const double mid = 0.5 * (lo + hi);
+                if (mft_muller_path_a_bar(r, mid) < xq) lo = mid; else hi = mid;
+            }
+            nd[q] = 0.5 * (lo + hi);
+        } else {
+            nd[q] = xq;
+            na[q] = mft_muller_path_a_bar(r, xq);
+        }
+    }
+    const mft__path_view v = {3, phase_a ? 0 : 100, na, nd, law, phase_a ? 1 : 0};
+    mft__path_cursor c = {0};
+    (void)mft__path_view_a_bar_at(&v, 0.5 * (nd[0] + nd[1]), &c);
+    assert_true(c.valid && c.k == 0);
+    y2[0] = c.y2[0];
+    y2[1] = c.y2[1];
+    *y3_mid = c.y3[1];
+    (void)mft__path_view_a_bar_at(&v, 0.5 * (nd[1] + nd[2]), &c);
+    assert_true(c.valid && c.k == 1);
+    y2[2] = c.y2[1];
+}
+
+/* The third derivatives at the nodes (of the septic dense output) against the central
+ * difference of the second derivatives along a tightly solved path: both phases, an integer
+ * and a non-integer 1/n, three rates; and the switch node's phase A values (converted from
+ * phase D ones) against phase A's own formula at the same point. */
+static void test_node_third_derivatives(void **state) {
+    mft_muller_path *r = *state;
+    const double Ks[] = {0.12, 1.2, 10.0};
+    const double ns[] = {0.25, 0.3};
+    for (size_t i = 0; i < 2; ++i) {
+        for (size_t j = 0; j < 3; ++j) {
+            double a, d;
+            start_at_load(3.0, &a, &d);
+            assert_int_equal(mft_muller_path_solve(r, ns[i], Ks[j], a, d, 1e-14), MFT_OK);
+            const mft_muller_summary *s = mft_muller_path_summary(r);
+            const mft__muller_law law = mft__muller_law_make(ns[i], Ks[j], 0.0);
+            size_t checked = 0;
+            for (int q = 1; q <= 9; ++q) {
+                /* phase D: δ̄ over the receding part (q = dā/dδ̄ small there); phase A: ā */
+                const double xd = s->delta_bar_start + (s->delta_bar_detach - s->delta_bar_start) *
+                                                           (0.05 + 0.06 * q);
+                const double xa = mft_muller_path_a_bar(r, s->delta_bar_detach) + 0.05 * q * 0.2;
+                for (int ph = 0; ph < 2; ++ph) {
+                    double y2[3], y3;
+                    const double xx = ph ? xa + 0.02 : xd, eps = 1e-3 * fmax(fabs(xx), 0.1);
+                    derivatives_at_three(r, law, ph, xx, eps, y2, &y3);
+                    if (!isfinite(y3) || !isfinite(y2[0]) || !isfinite(y2[2])) continue;
+                    const double fd = (y2[0] - y2[2]) / (2.0 * eps);
+                    if (fabs(fd - y3) > 1e-4 * (fabs(y3) + fabs(y2[1])) + 1e-9)
+                        fail_msg("n %g K %g phase %c at %g: d3 %.9g, difference %.9g", ns[i], Ks[j],
+                                 ph ? 'A' : 'D', xx, y3, fd);
+                    ++checked;
+                }
+            }
+            assert_true(checked >= 12);
+        }
+    }
+    /* the switch node: phase A's derivatives from phase D's, against phase A's formula */
+    double a, d;
+    start_at_load(3.0, &a, &d);
+    assert_int_equal(mft_muller_path_solve(r, 0.25, 1.2, a, d, 1e-14), MFT_OK);
+    const mft__muller_law law = mft__muller_law_make(0.25, 1.2, 0.0);
+    const double x = mft_muller_path_summary(r)->delta_bar_detach + 0.3;
+    double na[3] = {mft_muller_path_a_bar(r, x + 0.01), mft_muller_path_a_bar(r, x), 0.0};
+    double nd[3] = {x + 0.01, x, 0.0};
+    na[2] = 0.5 * na[1];
+    nd[2] = x - 0.2;
+    const mft__path_view as_switch = {3, 1, na, nd, law, 0}; /* node 1 is the switch */
+    const mft__path_view plain = {3, 0, na, nd, law, 1};     /* every interval phase A */
+    mft__path_cursor c1 = {0}, c2 = {0};
+    (void)mft__path_view_a_bar_at(&as_switch, 0.5 * (nd[1] + nd[2]), &c1);
+    (void)mft__path_view_a_bar_at(&plain, 0.5 * (nd[1] + nd[2]), &c2);
+    assert_true(c1.k == 1 && c2.k == 1);
+    support_assert_rel(c1.y1[0], c2.y1[0], 1e-9, "switch d1");
+    support_assert_rel(c1.y2[0], c2.y2[0], 1e-8, "switch d2");
+    support_assert_rel(c1.y3[0], c2.y3[0], 1e-7, "switch d3");
+}
+
+/* The dense output at the default tolerance against a solve at 1e-14, from a deep start: the
+ * load within 2e-9 over the branch before its last 5 % (the steep end, ā ∝ u^(n/(n+1)), is
+ * excluded). The quintic interpolant of the previous sessions was 4.6e-9 off here. */
+static void test_dense_output_against_tight_solve(void **state) {
+    mft_muller_path *p = *state;
+    mft_muller_path *r = mft_muller_path_create();
+    assert_non_null(r);
+    const double Ks[] = {0.105, 1.05, 10.5};
+    for (size_t j = 0; j < 3; ++j) {
+        const double a = 4.0, d = mft_jkr_equilibrium_delta_bar(a);
+        assert_int_equal(mft_muller_path_solve(p, 0.25, Ks[j], a, d, 0.0), MFT_OK);
+        assert_int_equal(mft_muller_path_solve(r, 0.25, Ks[j], a, d, 1e-14), MFT_OK);
+        const double end = mft_muller_path_summary(r)->delta_bar_detach;
+        double worst = 0.0;
+        for (int k = 1; k < 7600; ++k) {
+            const double x = d + (end - d) * k / 8000.0;
+            worst = fmax(worst, fabs(mft_jkr_load_bar(mft_muller_path_a_bar(p, x), x) -
+                                     mft_jkr_load_bar(mft_muller_path_a_bar(r, x), x)));
+        }
+        printf("K %g: dense load within %.2e of the tight solve\n", Ks[j], worst);
+        assert_true(worst < 2e-9);
+    }
+    mft_muller_path_free(r);
+}
+
 /* A solve stopped at δ̄_stop has the full solve's first nodes, bit for bit, down to the first
  * one below δ̄_stop; a view of a stretch of them (base k0) answers as the whole path there. */
 static void test_partial_solve_is_a_prefix(void **state) {
@@ -333,6 +449,8 @@ int main(void) {
         cmocka_unit_test_setup_teardown(test_robust_over_validated_ranges, setup, teardown),
         cmocka_unit_test_setup_teardown(test_dense_output_matches_work, setup, teardown),
         cmocka_unit_test_setup_teardown(test_compact_view_is_the_path, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_node_third_derivatives, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_dense_output_against_tight_solve, setup, teardown),
         cmocka_unit_test_setup_teardown(test_partial_solve_is_a_prefix, setup, teardown),
         cmocka_unit_test_setup_teardown(test_bad_arguments, setup, teardown),
         cmocka_unit_test(test_beta_from_velocity),

@@ -59,8 +59,9 @@ mft_status mft_muller_path_solve(mft_muller_path *path, double n, double K, doub
 /* Results of the last successful solve (zeros when none). */
 const mft_muller_summary *mft_muller_path_summary(const mft_muller_path *path);
 
-/* Contact radius ā on the path at approach δ̄ (dense output: quintic Hermite between the
- * integration nodes, using the ODE's own first and second derivatives). δ̄ >= δ̄_start gives ā_start; δ̄ <= δ̄_detach
+/* Contact radius ā on the path at approach δ̄ (dense output: septic Hermite between the
+ * integration nodes, using the ODE's own first to third derivatives; quintic where the third is
+ * not available). δ̄ >= δ̄_start gives ā_start; δ̄ <= δ̄_detach
  * gives 0. Thread-safe for concurrent reads. */
 double mft_muller_path_a_bar(const mft_muller_path *path, double delta_bar);
 
