@@ -324,23 +324,24 @@ static void hermite7_coefficients(double h, double y0, double d1, double d2, dou
     c[7] = -20.0 * R0 + 10.0 * R1 - 2.0 * R2 + R3 / 6.0;
 }
 
-static double hermite7(double x0, double x1, double y0, double d1, double d2, double d3,
-                       double y1, double e1, double e2, double e3, double x) {
-    double c[8];
-    const double h = x1 - x0, s = (x - x0) / h;
-    hermite7_coefficients(h, y0, d1, d2, d3, y1, e1, e2, e3, c);
+/* The septic and its slope d/dx at s = (x − x0)/h, from its coefficients. */
+static double septic_at(const double c[8], double s) {
     return c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * (c[5] + s * (c[6] +
                                                                             s * c[7]))))));
 }
 
-static double hermite7_slope(double x0, double x1, double y0, double d1, double d2, double d3,
-                             double y1, double e1, double e2, double e3, double x) {
-    double c[8];
-    const double h = x1 - x0, s = (x - x0) / h;
-    hermite7_coefficients(h, y0, d1, d2, d3, y1, e1, e2, e3, c);
+static double septic_slope_at(const double c[8], double s, double h) {
     return (c[1] + s * (2.0 * c[2] + s * (3.0 * c[3] + s * (4.0 * c[4] + s * (5.0 * c[5] +
                                                             s * (6.0 * c[6] + s * 7.0 * c[7])))))) /
            h;
+}
+
+static double hermite7(double x0, double x1, double y0, double d1, double d2, double d3,
+                       double y1, double e1, double e2, double e3, double x) {
+    double c[8];
+    const double h = x1 - x0;
+    hermite7_coefficients(h, y0, d1, d2, d3, y1, e1, e2, e3, c);
+    return septic_at(c, (x - x0) / h);
 }
 
 /* Quintic Hermite interpolant on [x0, x1] from values, first and second derivatives. */
@@ -383,12 +384,6 @@ static double interpolate(double x0, double x1, const double y0[4], const double
     return hermite5(x0, x1, y0[0], y0[1], y0[2], y1[0], y1[1], y1[2], x);
 }
 
-static double interpolate_slope(double x0, double x1, const double y0[4], const double y1[4],
-                                double x) {
-    if (isfinite(y0[3]) && isfinite(y1[3]))
-        return hermite7_slope(x0, x1, y0[0], y0[1], y0[2], y0[3], y1[0], y1[1], y1[2], y1[3], x);
-    return hermite5_slope(x0, x1, y0[0], y0[1], y0[2], y1[0], y1[1], y1[2], x);
-}
 
 /* How well the interval ending at the last node is interpolated, relative to the scale of the
  * dependent variable: where the dense output is septic, the septic interpolant against the
@@ -934,6 +929,15 @@ static void cursor_move(const mft__path_view *path, size_t k, mft__path_cursor *
     }
     node_phase_derivatives(&path->law, ph, b + k + 1 == sw, path->a[k + 1], path->d[k + 1],
                            &c->y1[1], &c->y2[1], &c->y3[1]);
+    /* a septic interval's coefficients, once for every sample that falls in it (the same
+     * arithmetic as hermite7: the same bits as the solve's dense output) */
+    c->septic = isfinite(c->y3[0]) && isfinite(c->y3[1]);
+    if (c->septic && ph == PHASE_D)
+        hermite7_coefficients(path->d[k + 1] - path->d[k], path->a[k], c->y1[0], c->y2[0],
+                              c->y3[0], path->a[k + 1], c->y1[1], c->y2[1], c->y3[1], c->c);
+    else if (c->septic)
+        hermite7_coefficients(path->a[k] - path->a[k + 1], path->d[k + 1], c->y1[1], c->y2[1],
+                              c->y3[1], path->d[k], c->y1[0], c->y2[0], c->y3[0], c->c);
     c->k = k;
     c->valid = 1;
 }
@@ -946,28 +950,32 @@ double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
     if (delta_bar <= path->d[n - 1]) return 0.0;
     const size_t k = find_interval(path, delta_bar, cursor->valid ? cursor->k : 0);
     cursor_move(path, k, cursor);
-    const double *y1 = cursor->y1, *y2 = cursor->y2, *y3 = cursor->y3;
+    const double *y1 = cursor->y1, *y2 = cursor->y2;
     if (path->base + k + 1 <= path->switch_index) {
-        const double n0[4] = {path->a[k], y1[0], y2[0], y3[0]};
-        const double n1[4] = {path->a[k + 1], y1[1], y2[1], y3[1]};
-        return interpolate(path->d[k], path->d[k + 1], n0, n1, delta_bar);
+        if (cursor->septic)
+            return septic_at(cursor->c, (delta_bar - path->d[k]) / (path->d[k + 1] - path->d[k]));
+        return hermite5(path->d[k], path->d[k + 1], path->a[k], y1[0], y2[0], path->a[k + 1],
+                        y1[1], y2[1], delta_bar);
     }
     /* phase A interval: δ̄(ā) is the interpolant, increasing in ā on [a[k+1], a[k]]; invert it
      * by Newton from the linear guess, safeguarded by bisection on the bracket. */
     const double x0 = path->a[k + 1], x1 = path->a[k];
-    const double y0 = path->d[k + 1], y1v = path->d[k];
-    const double n0[4] = {y0, y1[1], y2[1], y3[1]}, n1[4] = {y1v, y1[0], y2[0], y3[0]};
+    const double y0 = path->d[k + 1], y1v = path->d[k], h = x1 - x0;
     double a_lo = x0, a_hi = x1;
     double a = x0 + (x1 - x0) * (delta_bar - y0) / (y1v - y0);
     const double f_tol = 1e-15 * (1.0 + fabs(delta_bar));
     for (int it = 0; it < 60; ++it) {
-        const double f = interpolate(x0, x1, n0, n1, a) - delta_bar;
+        const double f = (cursor->septic ? septic_at(cursor->c, (a - x0) / h)
+                                         : hermite5(x0, x1, y0, y1[1], y2[1], y1v, y1[0], y2[0], a)) -
+                         delta_bar;
         if (fabs(f) <= f_tol) break;
         if (f < 0.0)
             a_lo = a;
         else
             a_hi = a;
-        const double df = interpolate_slope(x0, x1, n0, n1, a);
+        const double df =
+            cursor->septic ? septic_slope_at(cursor->c, (a - x0) / h, h)
+                           : hermite5_slope(x0, x1, y0, y1[1], y2[1], y1v, y1[0], y2[0], a);
         double next = df > 0.0 ? a - f / df : 0.5 * (a_lo + a_hi);
         if (!(next > a_lo && next < a_hi)) next = 0.5 * (a_lo + a_hi);
         if (fabs(next - a) <= 1e-15 * fabs(a) || a_hi - a_lo <= 1e-15 * a_hi) {
