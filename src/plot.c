@@ -316,9 +316,13 @@ mft_status mft_plot_run_folder(const char *dir, mft_plot_scripts *out, mft_error
     if (n == 0) return err ? err->status : MFT_ERR_PARSE;
     for (size_t k = 0; k < n; ++k)
         for (int which = 0; which < 2; ++which) {
+            char(*every)[32] = which ? g[k].every0 : g[k].every;
+            if (which && strcmp(g[k].file0, g[k].file) == 0) { /* no mean curves: one file */
+                memcpy(g[k].every0, g[k].every, sizeof g[k].every);
+                continue;
+            }
             char curve[4700];
             snprintf(curve, sizeof curve, "%s/%s", dir, which ? g[k].file0 : g[k].file);
-            char(*every)[32] = which ? g[k].every0 : g[k].every;
             MFT__TRY(mft__curve_phase_every(curve, every[0], every[1], sizeof every[0], err));
         }
     MFT__TRY(mft__make_dirs(figures, err));
