@@ -63,20 +63,26 @@ void mft__text_reserve(mft__text *t, size_t room) {
     t->capacity = t->length + room;
 }
 
-void mft__text_append(mft__text *t, const void *data, size_t len) {
-    if (t->failed || len == 0) return;
+/* Room for len more bytes, the capacity doubled as often as needed (amortised growth);
+ * 0 with t->failed set when there is none. */
+static int text_make_room(mft__text *t, size_t len) {
+    if (t->failed) return 0;
     if (t->capacity - t->length < len) {
         size_t cap = t->capacity ? t->capacity : 4096;
         while (cap - t->length < len) {
             if (cap > SIZE_MAX / 2) {
                 t->failed = 1;
-                return;
+                return 0;
             }
             cap *= 2;
         }
         mft__text_reserve(t, cap - t->length);
-        if (t->failed) return;
     }
+    return !t->failed;
+}
+
+void mft__text_append(mft__text *t, const void *data, size_t len) {
+    if (len == 0 || !text_make_room(t, len)) return;
     memcpy(t->data + t->length, data, len);
     t->length += len;
 }
@@ -213,16 +219,7 @@ void mft__text_append_row(mft__text *t, const char *head, const double *v, size_
         t->failed = 1;
         return;
     }
-    const size_t room = head_len + n * (MFT__DOUBLE_TEXT + 1) + tail_len;
-    if (t->capacity - t->length < room) {
-        size_t cap = t->capacity ? t->capacity : 4096;
-        while (cap - t->length < room && cap <= SIZE_MAX / 2) cap *= 2;
-        mft__text_reserve(t, cap - t->length);
-    }
-    if (t->failed || t->capacity - t->length < room) {
-        t->failed = 1;
-        return;
-    }
+    if (!text_make_room(t, head_len + n * (MFT__DOUBLE_TEXT + 1) + tail_len)) return;
     /* formatted in place: no copy per value */
     char *p = t->data + t->length;
     memcpy(p, head, head_len);
