@@ -43,7 +43,7 @@ endif()
 
 set(MFT_SOURCES
   src/status.c src/material.c src/jkr.c src/muller.c src/scenario.c
-  src/surface.c src/contact.c src/output.c src/run.c src/plot.c src/paper.c src/fit.c)
+  src/surface.c src/path_table.c src/contact.c src/output.c src/run.c src/plot.c src/paper.c src/fit.c)
 
 # One object library, two archives: static and shared from the same compiled code.
 add_library(mft_objects OBJECT ${MFT_SOURCES})

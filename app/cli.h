@@ -53,6 +53,7 @@ typedef struct {
     size_t block_asperities; /* --block-asperities (0: the library's default) */
     size_t path_memory_bytes; /* --path-memory (given in MiB), when path_memory_given */
     int path_memory_given;
+    int paths;               /* --paths: an mft_paths_mode */
     int split;               /* --split: every cycle shared by all MPI ranks */
 } cli_scenario_args;
 

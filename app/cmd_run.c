@@ -12,7 +12,7 @@ static void usage(FILE *out) {
     fprintf(out,
             "Usage: mft run SCENARIO [-o DIR] [--set SECTION.KEY=VALUE]... [--force] [--resume]\n"
             "               [--tolerance TOL] [--block-asperities N] [--path-memory MIB]\n"
-            "               [--split] [--quiet]\n"
+            "               [--paths auto|direct|tabulated] [--split] [--quiet]\n"
             "       mpirun -n N mft run SCENARIO ...   (the cycles shared over N MPI ranks)\n"
             "\n"
             "Runs one loading-unloading cycle for every combination of the scenario's list keys\n"
@@ -34,7 +34,8 @@ static void usage(FILE *out) {
             "  --force             replace the results of an earlier run in DIR, and discard the\n"
             "                      DIR.resume/ of an interrupted one (refused otherwise)\n"
             "  --resume            keep the finished cycles in DIR.resume/ and compute the rest\n"
-            "                      (same scenario, --set, --tolerance, --block-asperities)\n"
+            "                      (same scenario, --set, --tolerance, --block-asperities,\n"
+            "                      --paths)\n"
             "  --tolerance TOL     relative tolerance of the Muller integrations (default\n"
             "                      1e-11; 1e-13 is the benchmarks' reference mode)\n"
             "  --block-asperities N  asperities per summation block of a cycle (default 4096);\n"
@@ -42,6 +43,11 @@ static void usage(FILE *out) {
             "  --path-memory MIB   memory for a cycle's Muller paths (default 512): beyond it\n"
             "                      they are streamed, integrated twice but not kept; the same\n"
             "                      results either way\n"
+            "  --paths MODE        how the viscoelastic Muller paths are obtained: direct (each\n"
+            "                      integrated: the reference), tabulated (interpolated from a\n"
+            "                      table of integrated paths, checked against direct ones; about\n"
+            "                      the tolerance from direct) or auto (the default: tabulated\n"
+            "                      from 4096 contacts on, where one can be built)\n"
             "  --split             under mpirun: every cycle shared by all ranks, each with its\n"
             "                      blocks of asperities (automatic from 10^6 asperities)\n"
             "  -q, --quiet         no progress on standard error\n"
@@ -153,7 +159,8 @@ int cli_run_serial(const cli_scenario_args *args, const char *out_dir) {
                                   .path_progress_user = &ps,
                                   .block_asperities = args->block_asperities,
                                   .path_memory_bytes = args->path_memory_bytes,
-                                  .path_memory_given = args->path_memory_given};
+                                  .path_memory_given = args->path_memory_given,
+                                  .paths = (mft_paths_mode)args->paths};
     const mft_status st = mft_run_scenario(sc, out_dir, &opts, &err);
     free(sc);
     if (st != MFT_OK) {

@@ -617,7 +617,8 @@ int cli_run_mpi(const cli_scenario_args *args, const char *out_dir) {
                                   .resume = args->resume,
                                   .block_asperities = args->block_asperities,
                                   .path_memory_bytes = args->path_memory_bytes,
-                                  .path_memory_given = args->path_memory_given};
+                                  .path_memory_given = args->path_memory_given,
+                                  .paths = (mft_paths_mode)args->paths};
     study = mft_study_create(sc, &opts, &err);
     if (study == NULL) { /* the surface file, say, is not readable on that rank's node */
         if (rank == 0)

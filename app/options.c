@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "mft/contact.h"
 
 int cli_parse_scenario_args(int argc, char **argv, const char *command, cli_scenario_args *out,
                             void (*usage)(FILE *)) {
@@ -64,6 +65,18 @@ int cli_parse_scenario_args(int argc, char **argv, const char *command, cli_scen
             }
             out->path_memory_bytes = (size_t)v << 20;
             out->path_memory_given = 1;
+        } else if (strcmp(a, "--paths") == 0 && out->allow_force) {
+            const char *v = ++i < argc ? argv[i] : "";
+            if (strcmp(v, "auto") == 0)
+                out->paths = MFT_PATHS_AUTO;
+            else if (strcmp(v, "direct") == 0)
+                out->paths = MFT_PATHS_DIRECT;
+            else if (strcmp(v, "tabulated") == 0)
+                out->paths = MFT_PATHS_TABULATED;
+            else {
+                cli_error("%s: --paths needs auto, direct or tabulated (got '%s')", command, v);
+                return EXIT_USAGE;
+            }
         } else if (strcmp(a, "--split") == 0 && out->allow_force) {
             out->split = 1;
         } else if (strcmp(a, "--realization") == 0 && out->allow_realization) {

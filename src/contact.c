@@ -102,6 +102,9 @@ struct mft_contact {
     /* kept: every node of every path; streamed (more than path_budget bytes estimated): only
      * one block's paths at a time, then the nodes around the pull-off (see unload_streamed) */
     size_t path_budget;
+    mft_paths_mode paths_mode;
+    mft__path_table *table; /* this unloading's, when its paths are tabulated */
+    mft__path_table_info table_info;
     double last_release_shift_m; /* tests only (mft__contact_shift_last_release): 0 */
     int streamed;
     double bracket_lo_m, bracket_hi_m; /* streamed: the approaches the kept nodes cover */
@@ -168,6 +171,7 @@ void mft_contact_free(mft_contact *c) {
     free(c->path_work_bar);
     free(c->path_steps);
     for (int t = 0; c->solvers && t < c->threads; ++t) mft_muller_path_free(c->solvers[t]);
+    mft__path_table_free(c->table);
     for (int t = 0; c->stores && t < c->threads; ++t)
         for (int k = 0; k < 2; ++k) free(c->stores[t].v[k]);
     free(c->solvers);
@@ -778,14 +782,6 @@ static int store_path(mft_contact *c, int t, size_t i, const mft_muller_path *pa
     return 1;
 }
 
-static int thread_index(void) {
-#ifdef _OPENMP
-    return omp_get_thread_num();
-#else
-    return 0;
-#endif
-}
-
 /* The state of one round of path integrations over this part's contacts: progress (integrations
  * done, reported about every 1 %), a stop asked by the progress callback, the first failure. */
 typedef struct {
@@ -845,12 +841,47 @@ static void path_round_fail(const mft_contact *c, path_round *pr, size_t i, mft_
 }
 
 /* Contact i's Muller path on thread t's solver, from its equilibrium at Δ_max to detachment
- * or to the first node below δ̄ = stop_bar. */
+ * or to the first node below δ̄ = stop_bar: from the table when there is one (integrated if
+ * its interpolated nodes were not a path, which no check has met), else integrated. */
 static mft_status solve_path(const mft_contact *c, int t, size_t i, double stop_bar) {
     const double K = mft_muller_K(&c->material, c->radius_m[i], c->beta);
     const double d_bar = (c->loading.delta_max_m - c->gap_m[i]) / c->delta0_m[i];
+    if (c->table != NULL &&
+        mft__path_table_path(c->table, c->solvers[t], K, c->a_max_bar[i], d_bar, stop_bar) ==
+            MFT_OK)
+        return MFT_OK;
     return mft__muller_path_solve_until(c->solvers[t], c->material.gent_schultz_n, K,
                                         c->a_max_bar[i], d_bar, c->tol, stop_bar);
+}
+
+/* The table of this unloading's paths, when its mode asks for one (see mft_paths_mode): for
+ * the radii and starts of every contact at Δ_max (every part of a split cycle builds the same). */
+static mft_status prepare_table(mft_contact *c, mft_error *err) {
+    mft__path_table_free(c->table);
+    c->table = NULL;
+    memset(&c->table_info, 0, sizeof c->table_info);
+    const int wanted = c->paths_mode == MFT_PATHS_TABULATED ||
+                       (c->paths_mode == MFT_PATHS_AUTO && c->active >= MFT_CONTACT_TABLE_CONTACTS);
+    if (!wanted || c->active == 0) return MFT_OK;
+    double r_lo = INFINITY, r_hi = 0.0, d_lo = INFINITY, d_hi = -INFINITY;
+    for (size_t i = 0; i < c->active; ++i) {
+        const double d_bar = (c->loading.delta_max_m - c->gap_m[i]) / c->delta0_m[i];
+        r_lo = fmin(r_lo, c->radius_m[i]);
+        r_hi = fmax(r_hi, c->radius_m[i]);
+        d_lo = fmin(d_lo, d_bar);
+        d_hi = fmax(d_hi, d_bar);
+    }
+    /* K ∝ R^(−1/3); ā_s increases with δ̄_s (the same function as a_max_bar) */
+    const double K_lo = mft_muller_K(&c->material, r_hi, c->beta);
+    const double K_hi = mft_muller_K(&c->material, r_lo, c->beta);
+    const char *why = "";
+    c->table = mft__path_table_build(c->material.gent_schultz_n, K_lo, K_hi,
+                                     mft_jkr_a_bar_from_delta_bar(d_lo),
+                                     mft_jkr_a_bar_from_delta_bar(d_hi), c->tol, c->solvers,
+                                     c->threads, &c->table_info, &why);
+    MFT__RETURN_IF(c->table == NULL && c->paths_mode == MFT_PATHS_TABULATED, err, MFT_ERR_RANGE,
+                   "contact: the Muller paths cannot be tabulated: %s", why);
+    return MFT_OK;
 }
 
 /* Release, work and steps of contact i from its solved path on thread t. */
@@ -867,7 +898,7 @@ static void integrate_paths(mft_contact *c, size_t lo, size_t hi, path_round *pr
 #pragma omp parallel for schedule(dynamic, 4)
     for (long li = (long)lo; li < (long)hi; ++li) {
         const size_t i = (size_t)li;
-        const int t = thread_index();
+        const int t = mft__thread_index();
         if (path_round_stopping(pr)) continue;
         mft_status st = solve_path(c, t, i, -INFINITY);
         if (st == MFT_OK && !store_path(c, t, i, c->solvers[t], 0)) st = MFT_ERR_NOMEM;
@@ -981,7 +1012,7 @@ static double last_release(mft_contact *c) {
             if (isfinite(U) &&
                 c->gap_m[i] + (bound - LAST_RELEASE_MARGIN) * c->delta0_m[i] > U)
                 continue;
-            const int t = thread_index();
+            const int t = mft__thread_index();
             /* `first` is solved already (its release is U); the others once here */
             if (!(isfinite(U) && i == first)) {
                 if (solve_path(c, t, i, -INFINITY) != MFT_OK) continue; /* reported later */
@@ -1059,7 +1090,7 @@ static void keep_bracket(mft_contact *c, double lo_m, double hi_m, path_round *p
 #pragma omp parallel for schedule(dynamic, 4)
     for (long li = (long)lo; li < (long)hi; ++li) {
         const size_t i = (size_t)li;
-        const int t = thread_index();
+        const int t = mft__thread_index();
         c->path_count[i] = 0;
         if (path_round_stopping(pr)) continue;
         if (!(c->release_m[i] < hi_m)) { /* never evaluated: only Δ > release counts */
@@ -1336,6 +1367,9 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
         for (int t = 0; t < c->threads; ++t) c->stores[t].count = 0;
         c->beta = beta; /* the paths' law, for their dense output (path_of) */
         c->tol = tol;
+        MFT__TRY(prepare_table(c, err));
+        r.paths_tabulated = c->table != NULL;
+        r.reference_paths = c->table_info.reference_paths + c->table_info.checked_paths;
         c->streamed = (double)c->active * PATH_NODES_NOMINAL * 2.0 * sizeof(double) >
                       (double)c->path_budget;
         if (c->streamed) {
@@ -1454,7 +1488,7 @@ static double streamed_load_N(const mft_contact *c, double delta_m) {
     for (long lb = 0; lb < blocks; ++lb) {
         size_t lo, hi;
         block_range(c, (size_t)lb, c->active, &lo, &hi);
-        const int t = thread_index();
+        const int t = mft__thread_index();
         totals tot = {0.0, 0.0, 0.0, 0};
         for (size_t i = lo; i < hi; ++i) {
             if (!(delta_m > c->release_m[i])) continue;
@@ -1481,6 +1515,10 @@ double mft_contact_unloading_load_N(const mft_contact *c, double delta_m) {
     if (visco && c->streamed && !(delta_m >= c->bracket_lo_m && delta_m <= c->bracket_hi_m))
         return streamed_load_N(c, delta_m);
     return totals_at(c, visco ? BRANCH_VISCOELASTIC : BRANCH_ELASTIC, delta_m, c->count).F;
+}
+
+void mft_contact_set_paths(mft_contact *c, mft_paths_mode mode) {
+    if (c != NULL) c->paths_mode = mode;
 }
 
 void mft_contact_set_path_budget(mft_contact *c, size_t bytes) {

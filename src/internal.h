@@ -5,6 +5,7 @@
 #include <stdarg.h>
 #include <stddef.h>
 
+#include "mft/muller.h"
 #include "mft/status.h"
 
 #if defined(__GNUC__)
@@ -36,6 +37,10 @@ void mft__error_clear(mft_error *err);
 
 /* π (M_PI is not in strict C11). */
 #define MFT__PI 3.14159265358979323846
+
+/* The calling thread's number in its OpenMP team (0 without OpenMP): the index of its work
+ * objects (one Muller solver per thread). */
+int mft__thread_index(void);
 
 /* True for a finite, strictly positive double. */
 int mft__is_positive(double x);
@@ -84,6 +89,54 @@ typedef struct {
 } mft__path_cursor;
 double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
                                mft__path_cursor *cursor);
+
+/* True where paths are integrated by the implicit stepper (the quasi-elastic limit of large K). */
+int mft__muller_is_stiff(double n, double K);
+/* q = dā/dδ̄ of the law at (ā, δ̄) (phase D's rate; 0 where the crack tip is compressive). */
+double mft__muller_rate(const mft__muller_law *law, double a_bar, double delta_bar);
+/* δ̄ where the path's ā equals a_bar in [0, ā_start] (NaN outside): the dense output δ̄(ā) on
+ * phase A intervals, a bisection of ā(δ̄) on phase D ones. */
+double mft__path_view_delta_bar_at_a(const mft__path_view *path, double a_bar,
+                                     mft__path_cursor *cursor);
+/* Where a complete path's rate q crosses 1 (the switch of variables, located on the dense
+ * output inside the interval before the switch node, not at the node): 0 if it cannot. */
+int mft__muller_path_exact_switch(const mft_muller_path *path, double *a_bar,
+                                  double *delta_bar);
+/* A path filled from elsewhere (src/path_table.c): prepare resets it with the law (n, K, tol)
+ * and room for count nodes, written through *a_bar and *delta_bar; finish sets how many there
+ * are, the first of phase A, whether the path is a stopped stretch, and its summary. */
+int mft__muller_path_prepare(mft_muller_path *path, double n, double K, double tol,
+                             size_t count, double **a_bar, double **delta_bar);
+void mft__muller_path_finish(mft_muller_path *path, size_t count, size_t switch_index,
+                             int stopped, const mft_muller_summary *summary);
+
+/* ---- tabulated Muller paths (src/path_table.c) ---- */
+
+/* Muller paths of one law (n, tolerance) for every K in [K_lo, K_hi] and every equilibrium
+ * start with ā_s in [a_lo, a_hi], interpolated from reference paths on Chebyshev grids in
+ * (ln K, ā_s^(1/2)): a contact's path costs a few thousand multiply-adds instead of an
+ * integration. Built and checked against direct integrations by mft__path_table_build. */
+typedef struct mft__path_table mft__path_table;
+typedef struct {
+    size_t reference_paths, checked_paths; /* integrated to build and to check it */
+    size_t panels;
+    double max_node_error;  /* at the check paths: |ā| or |δ̄| at the grid, the switch, δ̄_d */
+    double max_dense_error; /* the dense output between synthesised nodes, against theirs */
+    double max_work_error;  /* relative */
+} mft__path_table_info;
+/* NULL when the law or the ranges are not tabulated (stiff, tolerance below 1e-12), or when the
+ * check paths miss by more than the tolerance allows (why in *why, a static string); the
+ * solvers (threads of them) do the integrations. */
+mft__path_table *mft__path_table_build(double n, double K_lo, double K_hi, double a_lo,
+                                       double a_hi, double tol, mft_muller_path **solvers,
+                                       int threads, mft__path_table_info *info,
+                                       const char **why);
+void mft__path_table_free(mft__path_table *table);
+/* Contact path for K and an equilibrium start (ā_s, δ̄_s) into path, as
+ * mft__muller_path_solve_until would give it (stopped at the first node below stop_bar):
+ * MFT_ERR_RANGE outside the table's ranges. steps in the summary is 0. */
+mft_status mft__path_table_path(const mft__path_table *table, mft_muller_path *path, double K,
+                                double a_bar_start, double delta_bar_start, double stop_bar);
 
 /* Stable-branch s = ā^(1/2) for δ̄ >= δ̄_c (ā = s², as mft_jkr_a_bar_from_delta_bar), from a
  * guess of s: the previous root of a monotone sequence, or better its linear extrapolation

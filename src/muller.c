@@ -792,7 +792,7 @@ mft_status mft__muller_path_solve_until(mft_muller_path *path, double n, double 
     path->params = mft__muller_law_make(n, K, tol);
     /* Relaxation rate onto the JKR branch, |∂q/∂ā| ~ K^n/n on the slow manifold: beyond
      * STIFF_RATE an explicit stepper would be limited by stability, not accuracy. */
-    path->stiff = pow(K, n) / n > STIFF_RATE;
+    path->stiff = mft__muller_is_stiff(n, K);
     path->step = path->stiff ? path->implicit_step : path->explicit_step;
     gsl_odeiv2_control_init(path->control, 1e-3 * tol, tol, 1.0, 0.0);
     mft_muller_summary *sum = &path->summary;
@@ -864,6 +864,8 @@ failed:
 }
 
 /* ---- dense output ---------------------------------------------------------------------- */
+
+int mft__muller_is_stiff(double n, double K) { return pow(K, n) / n > STIFF_RATE; }
 
 mft__muller_law mft__muller_law_make(double n, double K, double tol) {
     const double inv_n = 1.0 / n;
@@ -985,4 +987,88 @@ double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
         a = next;
     }
     return a;
+}
+
+/* ---- for tabulated paths (src/path_table.c) ------------------------------------------- */
+
+double mft__muller_rate(const mft__muller_law *law, double a_bar, double delta_bar) {
+    return rate_q_value(law, a_bar, delta_bar);
+}
+
+/* δ̄ where the path's ā is a_bar (ā is non-increasing along the nodes): the interpolant δ̄(ā)
+ * on a phase A interval, and on a phase D interval the root of its ā(δ̄) by bisection. */
+double mft__path_view_delta_bar_at_a(const mft__path_view *path, double a_bar,
+                                     mft__path_cursor *cursor) {
+    const size_t n = path->count;
+    if (n < 2 || !(a_bar >= 0.0) || a_bar > path->a[0]) return NAN;
+    if (a_bar == 0.0) return path->d[n - 1];
+    size_t lo = 0, hi = n - 1; /* a[lo] >= ā > a[hi] */
+    while (hi - lo > 1) {
+        const size_t mid = lo + (hi - lo) / 2;
+        if (path->a[mid] >= a_bar)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    const size_t k = lo;
+    if (path->base + k + 1 > path->switch_index) { /* phase A: δ̄(ā) itself */
+        cursor_move(path, k, cursor);
+        const double x0 = path->a[k + 1], x1 = path->a[k];
+        if (cursor->septic) return septic_at(cursor->c, (a_bar - x0) / (x1 - x0));
+        return hermite5(x0, x1, path->d[k + 1], cursor->y1[1], cursor->y2[1], path->d[k],
+                        cursor->y1[0], cursor->y2[0], a_bar);
+    }
+    double d_lo = path->d[k + 1], d_hi = path->d[k]; /* ā(d_lo) <= ā <= ā(d_hi) */
+    for (int it = 0; it < 200 && d_hi - d_lo > 1e-16 * (1.0 + fabs(d_hi)); ++it) {
+        const double mid = 0.5 * (d_lo + d_hi);
+        if (mft__path_view_a_bar_at(path, mid, cursor) >= a_bar)
+            d_hi = mid;
+        else
+            d_lo = mid;
+    }
+    return 0.5 * (d_lo + d_hi);
+}
+
+int mft__muller_path_exact_switch(const mft_muller_path *path, double *a_bar,
+                                  double *delta_bar) {
+    const size_t sw = path->switch_index;
+    if (path->stopped || sw == 0 || sw + 1 >= path->count) return 0;
+    mft__path_view v;
+    mft__muller_path_view(path, &v);
+    mft__path_cursor cursor = {0};
+    double d_lo = path->d[sw], d_hi = path->d[sw - 1]; /* q >= 1 at d_lo, q < 1 at d_hi */
+    for (int it = 0; it < 200 && d_hi - d_lo > 1e-16 * (1.0 + fabs(d_hi)); ++it) {
+        const double mid = 0.5 * (d_lo + d_hi);
+        const double a = mft__path_view_a_bar_at(&v, mid, &cursor);
+        if (rate_q_value(&path->params, a, mid) >= Q_SWITCH)
+            d_lo = mid;
+        else
+            d_hi = mid;
+    }
+    *delta_bar = 0.5 * (d_lo + d_hi);
+    *a_bar = mft__path_view_a_bar_at(&v, *delta_bar, &cursor);
+    return isfinite(*a_bar) && *a_bar > path->a[sw];
+}
+
+int mft__muller_path_prepare(mft_muller_path *path, double n, double K, double tol,
+                             size_t count, double **a_bar, double **delta_bar) {
+    path->error[0] = '\0';
+    path->count = 0;
+    path->switch_index = 0;
+    path->stopped = 0;
+    memset(&path->summary, 0, sizeof path->summary);
+    if (!reserve(path, count)) return 0;
+    path->params = mft__muller_law_make(n, K, tol);
+    *a_bar = path->a;
+    *delta_bar = path->d;
+    return 1;
+}
+
+void mft__muller_path_finish(mft_muller_path *path, size_t count, size_t switch_index,
+                             int stopped, const mft_muller_summary *summary) {
+    path->count = count;
+    path->switch_index = switch_index;
+    path->stopped = stopped;
+    path->stop_d = -INFINITY;
+    path->summary = *summary;
 }

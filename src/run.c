@@ -440,10 +440,11 @@ static void unit_file_path(const mft_study *st, size_t unit, char *out, size_t s
  * source path, the version, the tolerance and summation blocks, the bytes of a surface
  * file). */
 static char *fingerprint_json(const mft_scenario *sc, double tolerance, size_t block_asperities,
-                              mft_error *err) {
+                              mft_paths_mode paths, mft_error *err) {
     cJSON *f = cJSON_CreateObject();
     cJSON_AddStringToObject(f, "mft_version", mft_version());
     cJSON_AddNumberToObject(f, "muller_tolerance", tolerance);
+    cJSON_AddNumberToObject(f, "muller_paths", (double)paths);
     cJSON_AddNumberToObject(f, "block_asperities", (double)block_asperities);
     cJSON *s = scenario_json(sc);
     cJSON_DeleteItemFromObjectCaseSensitive(s, "source");
@@ -520,7 +521,8 @@ mft_study *mft_study_create(const mft_scenario *sc, const mft_run_options *optio
         mft_surface_free(surface);
     }
     if (status == MFT_OK && (st->fingerprint = fingerprint_json(sc, st->tolerance,
-                                                                st->block_asperities, err)) == NULL)
+                                                                st->block_asperities,
+                                                                st->opts.paths, err)) == NULL)
         status = err ? err->status : MFT_ERR_NOMEM;
     if (status != MFT_OK) {
         mft_study_free(st);
@@ -753,6 +755,7 @@ static mft_status compute_unit(const mft_study *st, size_t unit, const mft_conta
     if (parts == NULL) mft_contact_set_progress(contact, st->opts.path_progress,
                                                 st->opts.path_progress_user);
     if (st->opts.path_memory_given) mft_contact_set_path_budget(contact, st->opts.path_memory_bytes);
+    mft_contact_set_paths(contact, st->opts.paths);
     mft_loading_result L;
     mft_probe_result probe = {0};
     if ((status = mft_contact_load(contact, sc->protocol.max_load_N[i], &L, err)) != MFT_OK)

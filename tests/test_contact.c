@@ -618,6 +618,7 @@ typedef struct {
     part_bus *bus;
     size_t part, block;
     int streamed; /* Muller paths streamed (budget 0), not kept */
+    mft_paths_mode paths;
     const mft_surface *surface;
     mft_status status;
     mft_loading_result L;
@@ -661,6 +662,7 @@ static void *run_part(void *arg) {
     run->status = c ? MFT_OK : err.status;
     if (c == NULL) return NULL;
     if (run->streamed) mft_contact_set_path_budget(c, 0);
+    mft_contact_set_paths(c, run->paths);
     const double beta = mft_beta_from_velocity(&PAPER, 2e-6, V_FACTOR);
     if ((run->status = mft_contact_load(c, 4e-3, &run->L, &err)) == MFT_OK &&
         (run->status = mft_contact_probe(c, 2e-3, &run->probe, &err)) == MFT_OK) {
@@ -677,19 +679,25 @@ static void *run_part(void *arg) {
 }
 
 /* Runs the cycle in `parts` lockstep parts with blocks of `block` asperities. */
-static void run_split_paths(const mft_surface *s, size_t parts, size_t block, int streamed,
-                            part_run *runs) {
+static void run_split_mode(const mft_surface *s, size_t parts, size_t block, int streamed,
+                           mft_paths_mode paths, part_run *runs) {
     part_bus bus = {.parts = parts};
     assert_int_equal(pthread_barrier_init(&bus.barrier, NULL, (unsigned)parts), 0);
     pthread_t threads[MAX_PARTS];
     for (size_t p = 0; p < parts; ++p) {
         runs[p] = (part_run){
-            .bus = &bus, .part = p, .block = block, .streamed = streamed, .surface = s};
+            .bus = &bus, .part = p, .block = block, .streamed = streamed, .paths = paths,
+            .surface = s};
         assert_int_equal(pthread_create(&threads[p], NULL, run_part, &runs[p]), 0);
     }
     for (size_t p = 0; p < parts; ++p) pthread_join(threads[p], NULL);
     pthread_barrier_destroy(&bus.barrier);
     for (size_t p = 0; p < parts; ++p) assert_int_equal(runs[p].status, MFT_OK);
+}
+
+static void run_split_paths(const mft_surface *s, size_t parts, size_t block, int streamed,
+                            part_run *runs) {
+    run_split_mode(s, parts, block, streamed, MFT_PATHS_AUTO, runs);
 }
 
 static void run_split(const mft_surface *s, size_t parts, size_t block, part_run *runs) {
@@ -844,6 +852,52 @@ static void test_streamed_paths_equal_kept(void **state) {
     mft_surface_free(s);
 }
 
+/* Tabulated Muller paths (src/path_table.c) against integrated ones (the ~40 contacts of ~500
+ * caps at 4 mN, with starts from the jump-in to ā_s ≈ 1.5): the
+ * viscoelastic results and curve within 1e-9 (the tolerance is 1e-11), the elastic ones the
+ * same bits; and tabulated, split into parts and streamed, the unsplit kept result to the bit. */
+static void test_tabulated_paths_against_direct(void **state) {
+    (void)state;
+    mft_surface *s = paper_random(5e-3, 11);
+    part_run direct[1], table[1], two[2], three[3];
+    run_split_mode(s, 1, 64, 0, MFT_PATHS_DIRECT, direct);
+    run_split_mode(s, 1, 64, 0, MFT_PATHS_TABULATED, table);
+    run_split_mode(s, 2, 64, 1, MFT_PATHS_TABULATED, two);
+    run_split_mode(s, 3, 64, 1, MFT_PATHS_TABULATED, three);
+    assert_true(table[0].L.contacts_at_max > 30);
+    assert_false(direct[0].U[1].paths_tabulated);
+    assert_int_equal(direct[0].U[1].reference_paths, 0);
+    assert_true(table[0].U[1].paths_tabulated);
+    assert_true(table[0].U[1].reference_paths > 0);
+    assert_memory_equal(&table[0].U[0], &direct[0].U[0], sizeof table[0].U[0]);
+    const mft_unloading_result *d = &direct[0].U[1], *t = &table[0].U[1];
+    support_assert_rel(t->pull_off_N, d->pull_off_N, 1e-9, "pull-off");
+    support_assert_rel(t->delta_at_pull_off_m, d->delta_at_pull_off_m, 1e-9, "its approach");
+    support_assert_rel(t->delta_at_release_m, d->delta_at_release_m, 1e-9, "last release");
+    support_assert_rel(t->work_J, d->work_J, 1e-9, "unloading work");
+    support_assert_rel(t->hysteresis_J, d->hysteresis_J, 1e-9, "hysteresis");
+    assert_true(d->pull_off_N != t->pull_off_N); /* the table was used */
+    /* the curves: the same samples but at the last release's own grid */
+    assert_int_equal(table[0].rows[2], direct[0].rows[2]);
+    double F_max = 0.0;
+    for (size_t k = 0; k < direct[0].rows[2]; ++k)
+        F_max = fmax(F_max, fabs(direct[0].curves[2][5 * k + 1]));
+    for (size_t k = 0; k < direct[0].rows[2]; ++k) {
+        const double *a = &table[0].curves[2][5 * k], *b = &direct[0].curves[2][5 * k];
+        support_assert_rel(a[0], b[0], 1e-9, "sample approach");
+        if (fabs(a[1] - b[1]) > 1e-9 * F_max)
+            fail_msg("row %zu: load %.17g N tabulated, %.17g N direct", k, a[1], b[1]);
+        support_assert_rel(a[2], b[2], 1e-9, "area");
+    }
+    for (size_t p = 0; p < 2; ++p) assert_same_run(&two[p], &table[0]);
+    for (size_t p = 0; p < 3; ++p) assert_same_run(&three[p], &table[0]);
+    free_runs(direct, 1);
+    free_runs(table, 1);
+    free_runs(two, 2);
+    free_runs(three, 3);
+    mft_surface_free(s);
+}
+
 static void test_split_bad_arguments(void **state) {
     (void)state;
     mft_surface *s = paper_random(1.5e-3, 3);
@@ -876,6 +930,7 @@ int main(void) {
         cmocka_unit_test(test_unloading_progress_and_stop),
         cmocka_unit_test(test_split_cycle_equals_unsplit),
         cmocka_unit_test(test_streamed_paths_equal_kept),
+        cmocka_unit_test(test_tabulated_paths_against_direct),
         cmocka_unit_test(test_split_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -91,7 +91,10 @@ typedef struct {
     double delta_at_release_m; /* Δ where the last contact releases */
     double work_J;             /* ∫ F dΔ over the unloading branch (same orientation as loading) */
     double hysteresis_J;       /* loading work − unloading work: the loop area */
-    size_t integration_steps;  /* accepted ODE steps over all contacts (0 for elastic) */
+    size_t integration_steps;  /* accepted ODE steps over all contacts' paths (0 for elastic
+                                * and for tabulated paths) */
+    int paths_tabulated;       /* the contacts' Muller paths came from a table (below) */
+    size_t reference_paths;    /* paths integrated to build and check that table (0: none) */
 } mft_unloading_result;
 
 typedef struct {
@@ -159,6 +162,21 @@ double mft_contact_unloading_load_N(const mft_contact *contact, double delta_m);
  * Every part of a split cycle must be given the same budget. */
 #define MFT_CONTACT_PATH_BUDGET ((size_t)512 << 20)
 void mft_contact_set_path_budget(mft_contact *contact, size_t bytes);
+
+/* How a viscoelastic unloading obtains its contacts' Muller paths.
+ * - DIRECT: each path is integrated (the reference).
+ * - TABULATED: the paths are interpolated from a table of reference paths on Chebyshev grids of
+ *   the start ā_s^(1/2) and of ln K, built for the unloading's ranges and checked against direct
+ *   integrations between its points (src/path_table.c, docs/model.md); a contact's path then
+ *   costs a few microseconds instead of an integration. Where no table can be built (a stiff
+ *   law, a tolerance below 1e-12, checks that miss) the unloading fails with MFT_ERR_RANGE.
+ * - AUTO (the default): TABULATED from MFT_CONTACT_TABLE_CONTACTS contacts at Δ_max on, where
+ *   the table costs a small fraction of the integrations it replaces, when one can be built;
+ *   DIRECT otherwise.
+ * Every part of a split cycle must be given the same mode. */
+typedef enum { MFT_PATHS_AUTO = 0, MFT_PATHS_DIRECT = 1, MFT_PATHS_TABULATED = 2 } mft_paths_mode;
+#define MFT_CONTACT_TABLE_CONTACTS 4096
+void mft_contact_set_paths(mft_contact *contact, mft_paths_mode mode);
 
 #ifdef __cplusplus
 }

@@ -54,6 +54,8 @@ typedef struct {
                                 * (mft_contact_set_path_budget; 0: always streamed); else
                                 * MFT_CONTACT_PATH_BUDGET. The results do not depend on it */
     int path_memory_given;
+    mft_paths_mode paths;      /* how the Muller paths are obtained (mft_contact_set_paths; 0:
+                                * MFT_PATHS_AUTO). Results differ by about the tolerance */
     size_t block_asperities;   /* asperities per summation block of a cycle (mft/contact.h);
                                 * 0: MFT_CONTACT_BLOCK_ASPERITIES. Results depend on it in the
                                 * last bits only; a cycle split over parts equals the unsplit

@@ -1,0 +1,408 @@
+/* src/path_table.c: Muller paths interpolated from a table of reference paths.
+ *
+ * A contact's viscoelastic path depends only on the law (n, tolerance), on K (through its
+ * radius and the rate) and on its start, the JKR equilibrium (ā_s, δ̄_s) at Δ_max. In the
+ * variables s = ā_s^(1/2) (the start (s², 3s⁴ − 2s) is a polynomial of s: no branch point of
+ * the JKR equilibrium near the table) and ln K, every feature of a path is a smooth function:
+ *   - the switch of variables, where q = dā/dδ̄ crosses 1, at (ā_sw, δ̄_sw);
+ *   - the detachment δ̄_d and the work ∫F̄ dδ̄;
+ *   - phase D, ā at δ̄ = δ̄_sw + u (δ̄_s − δ̄_sw) for u in (0, 1);
+ *   - phase A, δ̄ at ā = v ā_sw for v in (0, 1).
+ * The table holds these at fixed grids of u and v for reference paths on Chebyshev–Lobatto
+ * points, per panel of (s, ln K), and a contact's path is their barycentric interpolation at
+ * its own (s, ln K): its nodes, in the form a solved path has, with the same dense output
+ * (the derivatives at each node come from the law at the node's state).
+ *
+ * The grids of u and v are the nodes of a path solved at the table's tolerance from the
+ * panel's centre, so their spacing is what the dense output needs there. The reference paths
+ * are integrated 100 times more tightly. Two check paths per panel, between the interpolation
+ * points where the error of a Lagrange interpolant peaks, are integrated directly and compared
+ * with their interpolated paths: the values at the grid, the dense output between the nodes and
+ * the work. If one misses, the panels are halved and everything is built again (twice at
+ * most); then the table is refused and the caller integrates every path. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "internal.h"
+#include "mft/jkr.h"
+
+/* Panel widths and Chebyshev degrees: with n = 0.25 and K from 0.1 to 10, a panel 0.1 wide in s
+ * at degree 8 and ±1.6 % in K at degree 3 interpolated the grid values to 1e-11 (measured
+ * before this code, against paths at tolerance 1e-13). */
+#define S_PANEL_WIDTH 0.08
+#define S_DEGREE 8
+#define LNK_PANEL_WIDTH 0.04
+#define K_DEGREE 3
+/* A range narrower than this is a point: one interpolation node. */
+#define POINT_RANGE 1e-9
+#define REFERENCE_TOLERANCE_FACTOR 1e-2
+/* What the check paths may miss by, in units of the tolerance: the grid values and δ̄_d (the
+ * integration's own accuracy is about 1 tol), the dense output between nodes (the bound the
+ * solver's own step control uses, DENSE_FACTOR in muller.c), the work (relative). */
+#define NODE_CHECK_FACTOR 1e2
+#define DENSE_CHECK_FACTOR 1e3
+#define WORK_CHECK_FACTOR 1e2
+#define MAX_REFINEMENTS 2
+#define FIELDS_BEFORE_GRID 4 /* δ̄_sw, ā_sw, δ̄_d, work */
+
+typedef struct {
+    size_t nu, nv;
+    double *u, *v;  /* the grids, both decreasing, inside (0, 1) */
+    double *values; /* field f of reference r at values[f * refs + r] */
+} panel;
+
+struct mft__path_table {
+    double n, tol;
+    double s_lo, lk_lo, hs, hk; /* first panel's corner, panel widths */
+    size_t ns, nk;              /* panels in s and in ln K */
+    int qs, qk;                 /* degrees (0: the range is a point) */
+    size_t refs;                /* reference paths per panel, (qs + 1)(qk + 1) */
+    panel *panels;              /* [ik · ns + is] */
+};
+
+/* The j-th of the q + 1 Chebyshev–Lobatto points of [lo, lo + h], increasing. */
+static double lobatto(double lo, double h, int q, int j) {
+    if (q == 0) return lo + 0.5 * h;
+    return lo + 0.5 * h * (1.0 - cos(MFT__PI * j / q));
+}
+
+/* Barycentric Lagrange weights of x on those points (Berrut & Trefethen 2004, eq. 5.4). */
+static void lagrange_weights(double lo, double h, int q, double x, double *w) {
+    if (q == 0) {
+        w[0] = 1.0;
+        return;
+    }
+    double sum = 0.0;
+    for (int j = 0; j <= q; ++j) {
+        const double dx = x - lobatto(lo, h, q, j);
+        if (dx == 0.0) {
+            for (int k = 0; k <= q; ++k) w[k] = k == j;
+            return;
+        }
+        double c = j == 0 || j == q ? 0.5 : 1.0;
+        if (j & 1) c = -c;
+        w[j] = c / dx;
+        sum += w[j];
+    }
+    for (int j = 0; j <= q; ++j) w[j] /= sum;
+}
+
+static size_t fields_of(const panel *p) { return FIELDS_BEFORE_GRID + p->nu + p->nv; }
+
+/* The equilibrium start of s = ā_s^(1/2). */
+static void start_of(double s, double *a, double *d) {
+    *a = s * s;
+    *d = mft_jkr_equilibrium_delta_bar(*a);
+}
+
+/* Integrates the path from s at K and writes its fields on panel p's grid into out (stride
+ * apart). The panel's grid must be set. */
+static int tabulate(const mft__path_table *t, const panel *p, mft_muller_path *path, double K,
+                    double s, double tol, double *out, size_t stride) {
+    double a, d, a_sw, d_sw;
+    start_of(s, &a, &d);
+    if (mft__muller_path_solve_until(path, t->n, K, a, d, tol, -INFINITY) != MFT_OK) return 0;
+    if (!mft__muller_path_exact_switch(path, &a_sw, &d_sw)) return 0;
+    const mft_muller_summary *sum = mft_muller_path_summary(path);
+    out[0] = d_sw;
+    out[stride] = a_sw;
+    out[2 * stride] = sum->delta_bar_detach;
+    out[3 * stride] = sum->work_bar;
+    mft__path_view view;
+    mft__muller_path_view(path, &view);
+    mft__path_cursor cursor = {0};
+    for (size_t m = 0; m < p->nu; ++m)
+        out[(FIELDS_BEFORE_GRID + m) * stride] =
+            mft__path_view_a_bar_at(&view, d_sw + p->u[m] * (d - d_sw), &cursor);
+    mft__path_cursor cursor_a = {0};
+    for (size_t m = 0; m < p->nv; ++m)
+        out[(FIELDS_BEFORE_GRID + p->nu + m) * stride] =
+            mft__path_view_delta_bar_at_a(&view, p->v[m] * a_sw, &cursor_a);
+    for (size_t f = 0; f < FIELDS_BEFORE_GRID + p->nu + p->nv; ++f)
+        if (!isfinite(out[f * stride])) return 0;
+    return 1;
+}
+
+/* Panel p's grid from the nodes of the path from its centre at the table's tolerance. */
+static int make_grid(const mft__path_table *t, panel *p, mft_muller_path *path, double K,
+                     double s) {
+    double a, d, a_sw, d_sw;
+    start_of(s, &a, &d);
+    if (mft__muller_path_solve_until(path, t->n, K, a, d, t->tol, -INFINITY) != MFT_OK) return 0;
+    if (!mft__muller_path_exact_switch(path, &a_sw, &d_sw)) return 0;
+    const double *na, *nd;
+    const size_t count = mft_muller_path_nodes(path, &na, &nd);
+    p->u = malloc(count * sizeof(double));
+    p->v = malloc(count * sizeof(double));
+    if (p->u == NULL || p->v == NULL) return 0;
+    p->nu = p->nv = 0;
+    for (size_t k = 1; k + 1 < count; ++k) {
+        if (nd[k] > d_sw) {
+            const double u = (nd[k] - d_sw) / (d - d_sw);
+            if (u < 1.0 - 1e-12) p->u[p->nu++] = u; /* not a sticking node at the start */
+        } else if (na[k] < a_sw) {
+            p->v[p->nv++] = na[k] / a_sw;
+        }
+    }
+    return p->nu > 0 && p->nv > 0;
+}
+
+static panel *panel_at(const mft__path_table *t, size_t is, size_t ik) {
+    return &t->panels[ik * t->ns + is];
+}
+
+static double panel_s(const mft__path_table *t, size_t is) { return t->s_lo + (double)is * t->hs; }
+static double panel_lk(const mft__path_table *t, size_t ik) {
+    return t->lk_lo + (double)ik * t->hk;
+}
+
+void mft__path_table_free(mft__path_table *table) {
+    if (table == NULL) return;
+    if (table->panels != NULL)
+        for (size_t p = 0; p < table->ns * table->nk; ++p) {
+            free(table->panels[p].u);
+            free(table->panels[p].v);
+            free(table->panels[p].values);
+        }
+    free(table->panels);
+    free(table);
+}
+
+/* The panel of (s, ln K), and the weights of its reference paths there; 0 outside the table. */
+static const panel *weights_at(const mft__path_table *t, double s, double lk, double *w) {
+    const double fs = (s - t->s_lo) / t->hs, fk = t->nk == 1 && t->qk == 0 ? 0.0 : (lk - t->lk_lo) / t->hk;
+    const double slack = 1e-9; /* rounding at the ends of the ranges */
+    if (!(fs >= -slack && fs <= (double)t->ns + slack && fk >= -slack &&
+          fk <= (double)t->nk + slack))
+        return NULL;
+    size_t is = fs <= 0.0 ? 0 : (size_t)fs, ik = fk <= 0.0 ? 0 : (size_t)fk;
+    if (is >= t->ns) is = t->ns - 1;
+    if (ik >= t->nk) ik = t->nk - 1;
+    double ws[S_DEGREE + 1], wk[K_DEGREE + 1];
+    lagrange_weights(panel_s(t, is), t->hs, t->qs, s, ws);
+    lagrange_weights(panel_lk(t, ik), t->hk, t->qk, lk, wk);
+    for (int k = 0; k <= t->qk; ++k)
+        for (int l = 0; l <= t->qs; ++l) w[k * (t->qs + 1) + l] = wk[k] * ws[l];
+    return panel_at(t, is, ik);
+}
+
+static double field_at(const mft__path_table *t, const panel *p, size_t f, const double *w) {
+    const double *v = p->values + f * t->refs;
+    double sum = 0.0;
+    for (size_t r = 0; r < t->refs; ++r) sum += w[r] * v[r];
+    return sum;
+}
+
+mft_status mft__path_table_path(const mft__path_table *t, mft_muller_path *path, double K,
+                                double a_bar_start, double delta_bar_start, double stop_bar) {
+    double w[(S_DEGREE + 1) * (K_DEGREE + 1)];
+    const panel *p = weights_at(t, sqrt(a_bar_start), log(K), w);
+    if (p == NULL) return MFT_ERR_RANGE;
+    const size_t count = p->nu + p->nv + 3, sw = p->nu + 1;
+    double *a, *d;
+    if (!mft__muller_path_prepare(path, t->n, K, t->tol, count, &a, &d)) return MFT_ERR_NOMEM;
+    const double d_sw = field_at(t, p, 0, w), a_sw = field_at(t, p, 1, w);
+    const double d_detach = field_at(t, p, 2, w);
+    a[0] = a_bar_start;
+    d[0] = delta_bar_start;
+    for (size_t m = 0; m < p->nu; ++m) {
+        d[1 + m] = d_sw + p->u[m] * (delta_bar_start - d_sw);
+        /* near the start ā is flat to rounding (q ∝ g^(1/n), g from 0): interpolated, it
+         * could exceed the node before it by an ulp */
+        a[1 + m] = fmin(field_at(t, p, FIELDS_BEFORE_GRID + m, w), a[m]);
+    }
+    a[sw] = a_sw;
+    d[sw] = d_sw;
+    for (size_t m = 0; m < p->nv; ++m) {
+        a[sw + 1 + m] = p->v[m] * a_sw;
+        d[sw + 1 + m] = field_at(t, p, FIELDS_BEFORE_GRID + p->nu + m, w);
+    }
+    a[count - 1] = 0.0;
+    d[count - 1] = d_detach;
+    /* a path's nodes: δ̄ decreasing, ā not increasing (strictly in phase A) */
+    for (size_t k = 0; k + 1 < count; ++k)
+        if (!(d[k + 1] < d[k]) || !(a[k + 1] <= a[k]) || (k >= sw && !(a[k + 1] < a[k])))
+            return MFT_ERR_NUMERIC;
+    size_t kept = count;
+    for (size_t k = 0; k < count; ++k)
+        if (d[k] < stop_bar) {
+            kept = k + 1;
+            break;
+        }
+    const int stopped = kept < count;
+    mft_muller_summary s = {a_bar_start, delta_bar_start, NAN, NAN, NAN, NAN, NAN, 0};
+    if (!stopped) {
+        s.delta_bar_detach = d_detach;
+        s.work_bar = field_at(t, p, 3, w);
+    }
+    mft__muller_path_finish(path, kept, sw, stopped, &s);
+    return MFT_OK;
+}
+
+/* Checks the table at (s, ln K) against a direct integration: the largest errors so far in
+ * err[0] (grid values, switch, detachment), err[1] (dense output), err[2] (work, relative). */
+static int check_at(const mft__path_table *t, const panel *p, mft_muller_path *direct,
+                    mft_muller_path *synthesised, double s, double lk, double *err) {
+    const size_t nf = fields_of(p);
+    double *exact = malloc(nf * sizeof(double));
+    if (exact == NULL) return 0;
+    const double K = exp(lk);
+    int ok = tabulate(t, p, direct, K, s, t->tol * REFERENCE_TOLERANCE_FACTOR, exact, 1);
+    double w[(S_DEGREE + 1) * (K_DEGREE + 1)];
+    double a, d;
+    start_of(s, &a, &d);
+    ok = ok && weights_at(t, s, lk, w) == p &&
+         mft__path_table_path(t, synthesised, K, a, d, -INFINITY) == MFT_OK;
+    if (ok) {
+        for (size_t f = 0; f < nf; ++f) {
+            const double e = fabs(field_at(t, p, f, w) - exact[f]);
+            if (f == 3)
+                err[2] = fmax(err[2], e / fabs(exact[f]));
+            else
+                err[0] = fmax(err[0], e);
+        }
+        mft__path_view vd, vs;
+        mft__muller_path_view(direct, &vd);
+        mft__muller_path_view(synthesised, &vs);
+        mft__path_cursor cd = {0}, cs = {0}, cda = {0}, csa = {0};
+        for (size_t k = 0; k + 1 < vs.count; ++k) {
+            if (k + 1 <= vs.switch_index) {
+                const double x = 0.5 * (vs.d[k] + vs.d[k + 1]);
+                err[1] = fmax(err[1], fabs(mft__path_view_a_bar_at(&vs, x, &cs) -
+                                           mft__path_view_a_bar_at(&vd, x, &cd)));
+            } else {
+                const double x = 0.5 * (vs.a[k] + vs.a[k + 1]);
+                err[1] = fmax(err[1], fabs(mft__path_view_delta_bar_at_a(&vs, x, &csa) -
+                                           mft__path_view_delta_bar_at_a(&vd, x, &cda)));
+            }
+        }
+    }
+    free(exact);
+    return ok;
+}
+
+/* One attempt at panel widths hs, hk: NULL if a path fails or a check misses. */
+static mft__path_table *build_once(double n, double lk_lo, double lk_hi, double s_lo,
+                                   double s_hi, double tol, double hs, double hk,
+                                   mft_muller_path **solvers, int threads,
+                                   mft__path_table_info *info) {
+    mft__path_table *t = calloc(1, sizeof *t);
+    if (t == NULL) return NULL;
+    t->n = n;
+    t->tol = tol;
+    t->qs = s_hi - s_lo < POINT_RANGE ? 0 : S_DEGREE;
+    t->qk = lk_hi - lk_lo < POINT_RANGE ? 0 : K_DEGREE;
+    t->ns = t->qs == 0 ? 1 : (size_t)ceil((s_hi - s_lo) / hs);
+    t->nk = t->qk == 0 ? 1 : (size_t)ceil((lk_hi - lk_lo) / hk);
+    /* panels of equal width covering the range exactly */
+    t->hs = t->qs == 0 ? 0.0 : (s_hi - s_lo) / (double)t->ns;
+    t->hk = t->qk == 0 ? 0.0 : (lk_hi - lk_lo) / (double)t->nk;
+    t->s_lo = s_lo;
+    t->lk_lo = lk_lo;
+    t->refs = (size_t)(t->qs + 1) * (size_t)(t->qk + 1);
+    const size_t np = t->ns * t->nk;
+    t->panels = calloc(np, sizeof(panel));
+    if (t->panels == NULL) {
+        free(t);
+        return NULL;
+    }
+    int failed = 0;
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+    for (long lp = 0; lp < (long)np; ++lp) {
+        panel *p = &t->panels[lp];
+        const size_t is = (size_t)lp % t->ns, ik = (size_t)lp / t->ns;
+        const double s = panel_s(t, is) + 0.5 * t->hs, lk = panel_lk(t, ik) + 0.5 * t->hk;
+        int ok = make_grid(t, p, solvers[mft__thread_index()], exp(lk), s);
+        if (ok) {
+            p->values = malloc(fields_of(p) * t->refs * sizeof(double));
+            ok = p->values != NULL;
+        }
+        if (!ok) {
+#pragma omp atomic write
+            failed = 1;
+        }
+    }
+    const size_t jobs = np * t->refs;
+    if (!failed) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+        for (long lj = 0; lj < (long)jobs; ++lj) {
+            const size_t p = (size_t)lj / t->refs, r = (size_t)lj % t->refs;
+            const size_t is = p % t->ns, ik = p / t->ns;
+            const int k = (int)(r / (size_t)(t->qs + 1)), l = (int)(r % (size_t)(t->qs + 1));
+            const double s = lobatto(panel_s(t, is), t->hs, t->qs, l);
+            const double K = exp(lobatto(panel_lk(t, ik), t->hk, t->qk, k));
+            panel *pn = &t->panels[p];
+            if (!tabulate(t, pn, solvers[mft__thread_index()], K, s, tol * REFERENCE_TOLERANCE_FACTOR,
+                          pn->values + r, t->refs)) {
+#pragma omp atomic write
+                failed = 1;
+            }
+        }
+    }
+    /* two checks a panel: between the first two points in s (where a Lagrange interpolant's
+     * error peaks) and between the middle two, both between the first two in ln K */
+    double errors[3] = {0.0, 0.0, 0.0};
+    if (!failed) {
+#pragma omp parallel for schedule(dynamic, 1) num_threads(threads)
+        for (long lc = 0; lc < (long)(2 * np); ++lc) {
+            const size_t p = (size_t)lc / 2, is = p % t->ns, ik = p / t->ns;
+            const int j = lc % 2 == 0 ? 0 : t->qs / 2 - (t->qs > 1);
+            const double s = t->qs == 0 ? panel_s(t, is)
+                                        : 0.5 * (lobatto(panel_s(t, is), t->hs, t->qs, j) +
+                                                 lobatto(panel_s(t, is), t->hs, t->qs, j + 1));
+            const double lk = t->qk == 0 ? panel_lk(t, ik)
+                                         : 0.5 * (lobatto(panel_lk(t, ik), t->hk, t->qk, 0) +
+                                                  lobatto(panel_lk(t, ik), t->hk, t->qk, 1));
+            double e[3] = {0.0, 0.0, 0.0};
+            mft_muller_path *synthesised = mft_muller_path_create();
+            const int ok = synthesised != NULL &&
+                           check_at(t, &t->panels[p], solvers[mft__thread_index()], synthesised,
+                                    t->qs == 0 ? s_lo : s, t->qk == 0 ? lk_lo : lk, e);
+            mft_muller_path_free(synthesised);
+#pragma omp critical(mft_path_table_check)
+            {
+                if (!ok) failed = 1;
+                for (int q = 0; q < 3; ++q) errors[q] = fmax(errors[q], e[q]);
+            }
+        }
+    }
+    *info = (mft__path_table_info){np * (t->refs + 1), 2 * np, np, errors[0], errors[1],
+                                   errors[2]};
+    if (failed || errors[0] > NODE_CHECK_FACTOR * tol || errors[1] > DENSE_CHECK_FACTOR * tol ||
+        errors[2] > WORK_CHECK_FACTOR * tol) {
+        mft__path_table_free(t);
+        return NULL;
+    }
+    return t;
+}
+
+mft__path_table *mft__path_table_build(double n, double K_lo, double K_hi, double a_lo,
+                                       double a_hi, double tol, mft_muller_path **solvers,
+                                       int threads, mft__path_table_info *info,
+                                       const char **why) {
+    memset(info, 0, sizeof *info);
+    if (tol == 0.0) tol = MFT_MULLER_DEFAULT_TOLERANCE;
+    *why = "the tolerance is below 1e-12 (its reference paths would need less than 1e-14)";
+    if (tol < 1e-12) return NULL;
+    *why = "the law is stiff (the quasi-elastic limit has its own integrator)";
+    if (mft__muller_is_stiff(n, K_hi)) return NULL;
+    *why = "the ranges of K or of the starts are not finite and positive";
+    if (!(mft__is_positive(K_lo) && K_hi >= K_lo && isfinite(K_hi) && mft__is_positive(a_lo) &&
+          a_hi >= a_lo && isfinite(a_hi)))
+        return NULL;
+    const double s_lo = sqrt(a_lo), s_hi = sqrt(a_hi), lk_lo = log(K_lo), lk_hi = log(K_hi);
+    size_t paths = 0, checks = 0;
+    for (int refine = 0; refine <= MAX_REFINEMENTS; ++refine) {
+        const double scale = ldexp(1.0, -refine);
+        mft__path_table *t = build_once(n, lk_lo, lk_hi, s_lo, s_hi, tol, S_PANEL_WIDTH * scale,
+                                        LNK_PANEL_WIDTH * scale, solvers, threads, info);
+        paths += info->reference_paths;
+        checks += info->checked_paths;
+        info->reference_paths = paths;
+        info->checked_paths = checks;
+        if (t != NULL) return t;
+    }
+    *why = "its check paths missed their direct integrations even with panels 4 times narrower";
+    return NULL;
+}

@@ -1,0 +1,194 @@
+/* tests/test_path_table.c: Muller paths interpolated from a table (src/path_table.c) against
+ * paths integrated directly at a tighter tolerance, at starts and K between the table's
+ * interpolation points; partial paths; the laws and ranges a table refuses. */
+#include <math.h>
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <cmocka.h>
+
+#include "mft/jkr.h"
+#include "mft/muller.h"
+#include "../src/internal.h" /* the table is internal to the library */
+#include "support.h"
+
+enum { THREADS = 2 };
+
+typedef struct {
+    mft_muller_path *solvers[THREADS];
+    mft_muller_path *table_path, *direct;
+} fixture;
+
+static int setup(void **state) {
+    fixture *f = calloc(1, sizeof *f);
+    for (int t = 0; t < THREADS; ++t) f->solvers[t] = mft_muller_path_create();
+    f->table_path = mft_muller_path_create();
+    f->direct = mft_muller_path_create();
+    *state = f;
+    return 0;
+}
+
+static int teardown(void **state) {
+    fixture *f = *state;
+    for (int t = 0; t < THREADS; ++t) mft_muller_path_free(f->solvers[t]);
+    mft_muller_path_free(f->table_path);
+    mft_muller_path_free(f->direct);
+    free(f);
+    return 0;
+}
+
+/* A point in [lo, hi] from a fixed sequence (golden-ratio steps: spread, between the table's
+ * Chebyshev points rather than on them). */
+static double spread(double lo, double hi, int k, double phase) {
+    const double x = fmod(phase + 0.6180339887498949 * k, 1.0);
+    return lo + (hi - lo) * x;
+}
+
+/* The tabulated path of (K, ā_s) against the direct one at tolerance 1e-13: ā at 400 approaches
+ * down to 0.01 above detachment (at detachment ā ∝ (δ̄ − δ̄_d)^(n/(n+1)) magnifies any shift
+ * of δ̄_d, which is compared on its own), δ̄_d, the work. Returns the largest ā error. */
+static double compare_with_direct(fixture *f, const mft__path_table *t, double n, double K,
+                                  double a_s, double tol) {
+    const double d_s = mft_jkr_equilibrium_delta_bar(a_s);
+    assert_int_equal(mft__path_table_path(t, f->table_path, K, a_s, d_s, -INFINITY), MFT_OK);
+    assert_int_equal(mft_muller_path_solve(f->direct, n, K, a_s, d_s, 1e-13), MFT_OK);
+    const mft_muller_summary *st = mft_muller_path_summary(f->table_path);
+    const mft_muller_summary *sd = mft_muller_path_summary(f->direct);
+    assert_int_equal(st->steps, 0);
+    if (fabs(st->delta_bar_detach - sd->delta_bar_detach) > tol)
+        fail_msg("K %g, a_s %g: detachment %.15g tabulated, %.15g direct", K, a_s,
+                 st->delta_bar_detach, sd->delta_bar_detach);
+    support_assert_rel(st->work_bar, sd->work_bar, tol, "work");
+    double worst = 0.0;
+    const double lo = sd->delta_bar_detach + 0.01;
+    for (int j = 0; j <= 400; ++j) {
+        const double x = d_s + (lo - d_s) * j / 400.0;
+        const double e =
+            fabs(mft_muller_path_a_bar(f->table_path, x) - mft_muller_path_a_bar(f->direct, x));
+        if (e > tol) fail_msg("K %g, a_s %g, delta_bar %.12g: a_bar off by %.3g", K, a_s, x, e);
+        worst = fmax(worst, e);
+    }
+    return worst;
+}
+
+/* A table for the law and ranges, or the test fails saying why. */
+static mft__path_table *table_of(fixture *f, double n, double K_lo, double K_hi, double a_lo,
+                                 double a_hi, mft__path_table_info *info) {
+    const char *why = NULL;
+    mft__path_table *t =
+        mft__path_table_build(n, K_lo, K_hi, a_lo, a_hi, 0.0, f->solvers, THREADS, info, &why);
+    if (t == NULL) fail_msg("no table: %s", why);
+    return t;
+}
+
+/* The paper's n = 0.25 at the benchmark's K (radii 100-110 um at 2 um/s) and starts from the
+ * jump-in to ā_s = 2.2, at the default tolerance: within 2e-9 everywhere. */
+static void test_paper_law_against_direct(void **state) {
+    fixture *f = *state;
+    const double n = 0.25, K_lo = 1.03, K_hi = 1.07, a_lo = 0.7632, a_hi = 2.2;
+    mft__path_table_info info;
+    mft__path_table *t = table_of(f, n, K_lo, K_hi, a_lo, a_hi, &info);
+    assert_true(info.panels >= 8);
+    assert_true(info.reference_paths >= 37 * info.panels);
+    assert_true(info.max_node_error <= 1e-9 && info.max_dense_error <= 1e-8);
+    double worst = 0.0;
+    for (int k = 0; k < 24; ++k)
+        worst = fmax(worst, compare_with_direct(f, t, n, spread(K_lo, K_hi, k, 0.1),
+                                                spread(a_lo, a_hi, k, 0.37), 2e-9));
+    /* the corners of the ranges */
+    worst = fmax(worst, compare_with_direct(f, t, n, K_lo, a_lo, 2e-9));
+    worst = fmax(worst, compare_with_direct(f, t, n, K_hi, a_hi, 2e-9));
+    assert_true(worst > 0.0); /* interpolated, not the direct path itself */
+    /* outside the ranges: refused, not extrapolated */
+    const double a = 2.3, d = mft_jkr_equilibrium_delta_bar(a);
+    assert_int_equal(mft__path_table_path(t, f->table_path, K_lo, a, d, -INFINITY), MFT_ERR_RANGE);
+    assert_int_equal(mft__path_table_path(t, f->table_path, 1.2, 1.0, 1.0, -INFINITY),
+                     MFT_ERR_RANGE);
+    mft__path_table_free(t);
+}
+
+/* A non-integer 1/n (the rate through pow), a wider K range (several panels in ln K), the
+ * fastest of the paper's rates. */
+static void test_other_law_against_direct(void **state) {
+    fixture *f = *state;
+    const double n = 0.3, K_lo = 0.09, K_hi = 0.12, a_lo = 0.8, a_hi = 1.6;
+    mft__path_table_info info;
+    mft__path_table *t = table_of(f, n, K_lo, K_hi, a_lo, a_hi, &info);
+    assert_true(info.panels >= 2 * 7); /* ln K spans 0.29: panels in K too */
+    for (int k = 0; k < 12; ++k)
+        compare_with_direct(f, t, n, spread(K_lo, K_hi, k, 0.2), spread(a_lo, a_hi, k, 0.71),
+                            2e-9);
+    mft__path_table_free(t);
+}
+
+/* A path stopped below δ̄_stop: the first nodes of the whole one, the same bits, and no
+ * summary beyond its start; the threads that build a table do not change it. */
+static void test_stopped_path_and_threads(void **state) {
+    fixture *f = *state;
+    mft__path_table_info info;
+    const char *why = NULL;
+    mft__path_table *t2 =
+        mft__path_table_build(0.25, 1.0, 1.1, 0.9, 1.4, 0.0, f->solvers, THREADS, &info, &why);
+    mft__path_table *t1 =
+        mft__path_table_build(0.25, 1.0, 1.1, 0.9, 1.4, 0.0, f->solvers, 1, &info, &why);
+    assert_non_null(t1);
+    assert_non_null(t2);
+    const double a_s = 1.234, d_s = mft_jkr_equilibrium_delta_bar(a_s), K = 1.05;
+    assert_int_equal(mft__path_table_path(t2, f->table_path, K, a_s, d_s, -INFINITY), MFT_OK);
+    assert_int_equal(mft__path_table_path(t1, f->direct, K, a_s, d_s, -INFINITY), MFT_OK);
+    const double *a, *d, *a1, *d1;
+    const size_t count = mft_muller_path_nodes(f->table_path, &a, &d);
+    assert_int_equal(mft_muller_path_nodes(f->direct, &a1, &d1), count);
+    assert_memory_equal(a, a1, count * sizeof(double));
+    assert_memory_equal(d, d1, count * sizeof(double));
+    double *whole_a = malloc(count * sizeof(double)), *whole_d = malloc(count * sizeof(double));
+    memcpy(whole_a, a, count * sizeof(double));
+    memcpy(whole_d, d, count * sizeof(double));
+    const double stop = 0.5 * (d_s + mft_muller_path_summary(f->table_path)->delta_bar_detach);
+    assert_int_equal(mft__path_table_path(t2, f->table_path, K, a_s, d_s, stop), MFT_OK);
+    const size_t part = mft_muller_path_nodes(f->table_path, &a, &d);
+    assert_true(part > 1 && part < count);
+    assert_true(d[part - 1] < stop && d[part - 2] >= stop);
+    assert_memory_equal(a, whole_a, part * sizeof(double));
+    assert_memory_equal(d, whole_d, part * sizeof(double));
+    assert_true(isnan(mft_muller_path_summary(f->table_path)->delta_bar_detach));
+    assert_true(isnan(mft_muller_path_summary(f->table_path)->work_bar));
+    free(whole_a);
+    free(whole_d);
+    mft__path_table_free(t1);
+    mft__path_table_free(t2);
+}
+
+/* What is not tabulated: the stiff quasi-elastic limit, tolerances the reference paths cannot
+ * beat by 100, ranges that are not ranges. */
+static void test_refused(void **state) {
+    fixture *f = *state;
+    mft__path_table_info info;
+    const char *why = NULL;
+    assert_null(mft__path_table_build(0.25, 1e8, 1.1e8, 0.9, 1.4, 0.0, f->solvers, THREADS, &info,
+                                      &why));
+    support_check_contains(why, "stiff");
+    assert_null(mft__path_table_build(0.25, 1.0, 1.1, 0.9, 1.4, 1e-13, f->solvers, THREADS, &info,
+                                      &why));
+    support_check_contains(why, "tolerance");
+    assert_null(mft__path_table_build(0.25, 1.1, 1.0, 0.9, 1.4, 0.0, f->solvers, THREADS, &info,
+                                      &why));
+    support_check_contains(why, "ranges");
+    assert_null(mft__path_table_build(0.25, 1.0, 1.1, 0.9, NAN, 0.0, f->solvers, THREADS, &info,
+                                      &why));
+}
+
+int main(void) {
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_paper_law_against_direct),
+        cmocka_unit_test(test_other_law_against_direct),
+        cmocka_unit_test(test_stopped_path_and_threads),
+        cmocka_unit_test(test_refused),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
