@@ -334,6 +334,24 @@ static size_t cell_of(double coord_m, double half_side_m, double cell_m, size_t 
     return (size_t)t;
 }
 
+/* A placed cap as the overlap test reads it, in one place in memory (a 10^6-cap pattern does not
+ * fit in the caches: each candidate costs one miss, not one per array), and the next cap of its
+ * grid cell. */
+typedef struct {
+    double x_m, y_m, base_m;
+    size_t next;
+} placed_cap;
+
+/* No cap of the cell list from `first` overlaps the base of radius b at (x, y). */
+static int is_clear(const placed_cap *placed, size_t first, double x, double y, double b) {
+    for (size_t q = first; q != CELL_EMPTY; q = placed[q].next) {
+        const double dx = x - placed[q].x_m, dy = y - placed[q].y_m;
+        const double reach = b + placed[q].base_m;
+        if (dx * dx + dy * dy < reach * reach) return 0;
+    }
+    return 1;
+}
+
 /* Random sequential addition (draw order in the file's header). */
 static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, mft_error *err) {
     const double side = sp->side_m, half = 0.5 * side;
@@ -353,9 +371,9 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, mf
     const size_t n = (size_t)n_real;
     mft_surface *surf = mft_surface_create(n);
     double *base = malloc(n * sizeof *base);
-    size_t *next = malloc(n * sizeof *next);
+    placed_cap *placed = malloc(n * sizeof *placed);
     size_t *head = NULL;
-    if (surf == NULL || base == NULL || next == NULL) goto nomem;
+    if (surf == NULL || base == NULL || placed == NULL) goto nomem;
 
     /* step 1: all sizes */
     double b_min = HUGE_VAL, b_max = 0.0;
@@ -413,38 +431,32 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, mf
             const double x = (gsl_rng_uniform(rng) - 0.5) * side;
             const double y = (gsl_rng_uniform(rng) - 0.5) * side;
             const size_t cx = cell_of(x, half, cell, g), cy = cell_of(y, half, cell, g);
-            int clear = 1;
-            for (size_t jy = cy > 0 ? cy - 1 : 0; clear && jy <= cy + 1 && jy < g; ++jy) {
-                for (size_t ix = cx > 0 ? cx - 1 : 0; clear && ix <= cx + 1 && ix < g; ++ix) {
-                    for (size_t q = head[jy * g + ix]; q != CELL_EMPTY; q = next[q]) {
-                        const double dx = x - surf->x_m[q], dy = y - surf->y_m[q];
-                        const double reach = base[k] + base[q];
-                        if (dx * dx + dy * dy < reach * reach) {
-                            clear = 0;
-                            break;
-                        }
-                    }
-                }
-            }
+            /* the cap's own cell first: most overlaps are found there, before the neighbours'
+             * memory is touched (the answer does not depend on the order) */
+            int clear = is_clear(placed, head[cy * g + cx], x, y, base[k]);
+            for (size_t jy = cy > 0 ? cy - 1 : 0; clear && jy <= cy + 1 && jy < g; ++jy)
+                for (size_t ix = cx > 0 ? cx - 1 : 0; clear && ix <= cx + 1 && ix < g; ++ix)
+                    if (ix != cx || jy != cy)
+                        clear = is_clear(placed, head[jy * g + ix], x, y, base[k]);
             if (!clear) continue;
             surf->x_m[k] = x;
             surf->y_m[k] = y;
             const size_t c = cy * g + cx;
-            next[k] = head[c];
+            placed[k] = (placed_cap){x, y, base[k], head[c]};
             head[c] = k;
             break;
         }
     }
     surf->count = n;
     free(head);
-    free(next);
+    free(placed);
     free(base);
     return surf;
 nomem:
     mft__error_set(err, MFT_ERR_NOMEM, "surface: out of memory for %zu random caps", n);
 fail:
     free(head);
-    free(next);
+    free(placed);
     free(base);
     mft_surface_free(surf);
     return NULL;
