@@ -106,6 +106,7 @@ struct mft_contact {
     mft__path_table *table; /* this unloading's, when its paths are tabulated */
     mft__path_table_info table_info;
     double last_release_shift_m; /* tests only (mft__contact_shift_last_release): 0 */
+    int direct_samples;          /* tests only (mft__contact_sample_directly): 0 */
     int streamed;
     double bracket_lo_m, bracket_hi_m; /* streamed: the approaches the kept nodes cover */
     double *path_work_bar; /* per contact, summed in index order afterwards */
@@ -336,6 +337,14 @@ mft_contact *mft_contact_create_split(const mft_surface *surface, const mft_mate
     return contact_create(surface, material, lens_radius_m, curve_points, split, err);
 }
 
+int mft__thread_index(void) {
+#ifdef _OPENMP
+    return omp_get_thread_num();
+#else
+    return 0;
+#endif
+}
+
 /* ---- block sums ------------------------------------------------------------------------ */
 
 static size_t own_blocks(const mft_contact *c) { return c->block_end - c->block_first; }
@@ -458,70 +467,290 @@ static totals totals_at(const mft_contact *c, enum branch b, double delta_m, siz
     return totals_from_vector(sum);
 }
 
-/* Totals at monotone samples xs[0 .. m): the same sums as totals_at, organised for speed.
- * Samples are cut into blocks of fixed size; for every pair (asperity block, sample block) the
- * block's contacts walk through the samples in index order, starting each evaluation from the
+/* Totals at monotone samples xs[0 .. m): the sums of totals_at, organised for speed.
+ *
+ * Samples are cut into chunks of SAMPLE_CHUNK; for every pair (asperity block, sample chunk) the
+ * block's contacts walk through the chunk in sample order, each evaluation starting from the
  * previous one (warm Newton start, path node cursor). Pairs run in parallel, each into its own
- * partials, so the result is the same for any number of threads. sample_partials fills the
- * partials of own blocks [lb0, lb1) (4 doubles per sample at partials + lb·4m), sample_sums
- * adds them up; totals_at_samples does both for every own block. */
-#define SAMPLE_BLOCK 64
+ * partials, so the result is the same for any number of threads.
+ *
+ * Aggregated sums: on a stretch of samples where a contact is in contact throughout and its
+ * contribution is analytic well around it, the contribution is replaced by its interpolant at
+ * PROXY_DEGREE + 1 Chebyshev–Lobatto points of the stretch. The contacts' values at those points
+ * are added up, and the sum's interpolant gives the stretch's samples: PROXY_DEGREE + 1
+ * evaluations a contact instead of one a sample. The stretches are the chunk and its halves
+ * and quarters (a binary tree, PROXY_NODES of them, at least PROXY_MIN_SAMPLES samples each); a
+ * contact takes the largest ones it qualifies for and is evaluated directly on the rest
+ * (around its jump-in or release). It qualifies when
+ *   - a priori, the nearest singularity of its contribution lies outside the Bernstein ellipse
+ *     of parameter PROXY_RHO around the stretch: the JKR branch's three branch points
+ *     δ̄ = δ̄_c e^(2πik/3) (where dδ̄/dā = 0; δ̄_c = −0.8255, the fixed-grip release), a Muller
+ *     path's detachment (ā ∝ (δ̄ − δ̄_d)^(n/(n+1))) and, for a non-integer 1/n, its start;
+ *   - a posteriori, the interpolant's last two Chebyshev coefficients are below PROXY_TOL of the
+ *     contribution's size, for the load, the area and the contact line.
+ * The interpolation error is then about PROXY_TOL of each contribution (tests: the curves
+ * against direct sums, test_contact). sample_partials fills the partials of own blocks [lb0, lb1)
+ * (4 doubles per sample at partials + lb·4m), sample_sums adds them up; totals_at_samples does
+ * both for every own block. */
+#define SAMPLE_CHUNK 256
+#define PROXY_DEGREE 24
+#define PROXY_MIN_SAMPLES 32
+#define PROXY_NODES 15 /* the chunk, its halves, quarters and eighths */
+#define PROXY_TOL 1e-12
+/* A Muller path's dense output is accurate to ~100 tol (its steps keep septic − quintic below
+ * 100 tol at mid-step, src/muller.c): the Chebyshev coefficients of its contribution level off
+ * about there, so its proxies are asked for PROXY_PATH_FACTOR tol (if more than PROXY_TOL). */
+#define PROXY_PATH_FACTOR 10.0
+/* Chebyshev coefficients of a function analytic in the ellipse of parameter ρ decay like ρ^−k:
+ * the last two below PROXY_TOL asks ρ^(1−PROXY_DEGREE) ≲ PROXY_TOL/20, ρ ≳ 3.8. (Measured on
+ * the benchmark's 10^5 caps against degree 16 and ρ 7.7 on quarters: a third fewer
+ * evaluations.) */
+#define PROXY_RHO 3.8
+
+typedef struct {
+    totals at[PROXY_DEGREE + 1]; /* the sum of the proxied contacts at the node's points */
+    size_t contacts;
+} proxy_sum;
+
+/* A contact's walk through the samples: the JKR branch's last roots s = ā^(1/2) (for the warm
+ * start), its Muller path and cursor. */
+typedef struct {
+    double sp[4];
+    int known;
+    double d_last; /* δ̄ of sp[0] */
+    mft__path_cursor cursor;
+    mft__path_view v;
+} walker;
+
+/* Below this f' = 12s³ − 2 (near the fold, f' = 0 at the fixed-grip release) the Taylor
+ * predictor is not used: the last root is the guess. */
+#define JKR_PREDICTOR_SLOPE 0.5
+
+/* Adds contact i's contributions at x[0 .. count) (monotone) to acc[0 .. count). With even, the
+ * points are evenly spaced and the JKR root is extrapolated from the last four. */
+static void walk_contact(const mft_contact *c, enum branch b, size_t i, walker *w,
+                         const double *x, size_t count, int even, totals *acc) {
+    for (size_t j = 0; j < count; ++j) {
+        double d_bar, a_bar;
+        if (b == BRANCH_LOADING) {
+            if (c->gap_m[i] > x[j]) continue;
+            d_bar = (x[j] - c->gap_m[i]) / c->delta0_m[i];
+        } else if (b == BRANCH_ELASTIC) {
+            if (x[j] < c->release_m[i]) continue;
+            d_bar = fmax((x[j] - c->gap_m[i]) / c->delta0_m[i], MFT_JKR_D_FIXED_GRIP);
+        } else {
+            if (!(x[j] > c->release_m[i])) continue;
+            d_bar = (x[j] - c->gap_m[i]) / c->delta0_m[i];
+        }
+        if (b == BRANCH_VISCOELASTIC) {
+            a_bar = mft__path_view_a_bar_at(&w->v, d_bar, &w->cursor);
+        } else {
+            /* evenly spaced: extrapolate s from the last four (cubic: within ~1e-10 of the
+             * root, one Newton step); otherwise (or fewer) the last root's Taylor polynomial
+             * of second order, from 3s⁴ − 2s = δ̄: s' = 1/f', s'' = −36 s² s'³ (f' = 12s³ − 2) */
+            const double *sp = w->sp;
+            double guess = sp[0];
+            if (even && w->known >= 4) {
+                guess = 4.0 * sp[0] - 6.0 * sp[1] + 4.0 * sp[2] - sp[3];
+            } else if (w->known >= 1) {
+                const double fp = 12.0 * sp[0] * sp[0] * sp[0] - 2.0;
+                if (fp > JKR_PREDICTOR_SLOPE) {
+                    const double s1 = 1.0 / fp, h = d_bar - w->d_last;
+                    guess = sp[0] + h * (s1 - 18.0 * sp[0] * sp[0] * s1 * s1 * s1 * h);
+                }
+            }
+            const double s = mft__jkr_s_from_delta_bar_near(d_bar, guess);
+            a_bar = s * s;
+            w->sp[3] = sp[2];
+            w->sp[2] = sp[1];
+            w->sp[1] = sp[0];
+            w->sp[0] = s;
+            w->known = even ? w->known + 1 : 1;
+            w->d_last = d_bar;
+        }
+        if (!(a_bar > 0.0)) continue;
+        add_contact(c, i, a_bar, d_bar, &acc[j]);
+    }
+}
+
+/* Contact i is in contact at approach x on branch b. */
+static int in_contact(const mft_contact *c, enum branch b, size_t i, double x) {
+    return b == BRANCH_LOADING ? c->gap_m[i] <= x
+           : b == BRANCH_ELASTIC ? x >= c->release_m[i]
+                                 : x > c->release_m[i];
+}
+
+/* Whether the point (zr, zi) of the δ̄ plane lies outside the Bernstein ellipse of parameter
+ * PROXY_RHO around [centre − half, centre + half]: that ellipse has its foci at the ends and
+ * the sum of the distances to them (ρ + 1/ρ)·half. */
+static int outside_ellipse(double zr, double zi, double centre, double half) {
+    const double a = hypot(zr - (centre - half), zi), b = hypot(zr - (centre + half), zi);
+    return a + b >= (PROXY_RHO + 1.0 / PROXY_RHO) * half;
+}
+
+/* The JKR branch's branch points other than δ̄_c: δ̄_c e^(±2πi/3) (one of the conjugate pair
+ * is enough, the ellipse being symmetric). */
+#define JKR_BRANCH_RE (-0.5 * MFT_JKR_D_FIXED_GRIP)
+#define JKR_BRANCH_IM (-0.8660254037844386 * MFT_JKR_D_FIXED_GRIP) /* √3/2 */
+
+/* Whether contact i's contribution on [x0, x1] (in contact throughout) is analytic well around
+ * it: its singularities, in δ̄, outside the ellipse of parameter PROXY_RHO. */
+static int proxy_plausible(const mft_contact *c, enum branch b, size_t i, double x0, double x1) {
+    const double centre = (0.5 * (x0 + x1) - c->gap_m[i]) / c->delta0_m[i];
+    const double half = 0.5 * fabs(x1 - x0) / c->delta0_m[i];
+    if (b != BRANCH_VISCOELASTIC)
+        return outside_ellipse(MFT_JKR_D_FIXED_GRIP, 0.0, centre, half) &&
+               outside_ellipse(JKR_BRANCH_RE, JKR_BRANCH_IM, centre, half);
+    const double detach = (c->release_m[i] - c->gap_m[i]) / c->delta0_m[i];
+    if (!outside_ellipse(detach, 0.0, centre, half)) return 0;
+    if (c->material.gent_schultz_n * floor(1.0 / c->material.gent_schultz_n + 0.5) != 1.0) {
+        const double start = (c->loading.delta_max_m - c->gap_m[i]) / c->delta0_m[i];
+        if (!outside_ellipse(start, 0.0, centre, half)) return 0;
+    }
+    return 1;
+}
+
+/* The last two Chebyshev coefficients of the interpolant through the values v[k].F (which 0),
+ * .A (1) or .L (2) at the Lobatto points (cos_k = cos(πk/PROXY_DEGREE)) are below PROXY_TOL of
+ * the largest value. */
+static int tail_small(const totals *v, int which, const double *cos_k, double tol) {
+    double last = 0.0, before = 0.0, size = 0.0;
+    for (int k = 0; k <= PROXY_DEGREE; ++k) {
+        const double value = which == 0 ? v[k].F : which == 1 ? v[k].A : v[k].L;
+        const double f = value * (k == 0 || k == PROXY_DEGREE ? 0.5 : 1.0);
+        const double sign = k & 1 ? -1.0 : 1.0;
+        last += sign * f;
+        before += sign * f * cos_k[k];
+        size = fmax(size, fabs(value));
+    }
+    last *= 1.0 / PROXY_DEGREE; /* c_P carries a second half */
+    before *= 2.0 / PROXY_DEGREE;
+    return fabs(last) + fabs(before) <= tol * size;
+}
+
+typedef struct {
+    const mft_contact *c;
+    enum branch b;
+    const double *xs;
+    size_t j0;          /* the chunk's first sample */
+    totals *acc;        /* the chunk's direct sums */
+    proxy_sum *proxies; /* [PROXY_NODES] */
+    double tail_tol;
+    double cos_k[PROXY_DEGREE + 1];
+} chunk_walk;
+
+/* Contact i on samples [ja, jb) of the chunk, tree node `node` (−1: below the tree). */
+static void cover(chunk_walk *cw, size_t i, walker *w, size_t ja, size_t jb, int node) {
+    const mft_contact *c = cw->c;
+    const double x0 = cw->xs[ja], x1 = cw->xs[jb - 1];
+    if (!in_contact(c, cw->b, i, fmax(x0, x1))) return; /* out of contact throughout */
+    if (node >= 0) {
+        if (in_contact(c, cw->b, i, fmin(x0, x1)) && proxy_plausible(c, cw->b, i, x0, x1)) {
+            double pts[PROXY_DEGREE + 1];
+            totals v[PROXY_DEGREE + 1];
+            for (int k = 0; k <= PROXY_DEGREE; ++k) {
+                pts[k] = x0 + (x1 - x0) * 0.5 * (1.0 - cw->cos_k[k]);
+                v[k] = (totals){0.0, 0.0, 0.0, 0};
+            }
+            pts[PROXY_DEGREE] = x1;
+            walk_contact(c, cw->b, i, w, pts, PROXY_DEGREE + 1, 0, v);
+            if (v[0].N == 1 && v[PROXY_DEGREE].N == 1 && tail_small(v, 0, cw->cos_k, cw->tail_tol) &&
+                tail_small(v, 1, cw->cos_k, cw->tail_tol) && tail_small(v, 2, cw->cos_k, cw->tail_tol)) {
+                proxy_sum *ps = &cw->proxies[node];
+                for (int k = 0; k <= PROXY_DEGREE; ++k) {
+                    ps->at[k].F += v[k].F;
+                    ps->at[k].A += v[k].A;
+                    ps->at[k].L += v[k].L;
+                }
+                ps->contacts += 1;
+                return;
+            }
+        }
+        const size_t mid = ja + (jb - ja) / 2;
+        if (jb - ja >= 2 * PROXY_MIN_SAMPLES || node == 0) {
+            const int left = 2 * node + 1, right = 2 * node + 2;
+            cover(cw, i, w, ja, mid, mid - ja >= PROXY_MIN_SAMPLES && left < PROXY_NODES ? left : -1);
+            cover(cw, i, w, mid, jb, jb - mid >= PROXY_MIN_SAMPLES && right < PROXY_NODES ? right : -1);
+            return;
+        }
+    }
+    walk_contact(c, cw->b, i, w, cw->xs + ja, jb - ja, 1, cw->acc + (ja - cw->j0));
+}
+
+/* The tree node `node` on samples [ja, jb): its proxied contacts' interpolant at each sample
+ * (barycentric Lagrange form on the Lobatto points, weights (−1)^k, halved at the ends). */
+static void add_proxies(const chunk_walk *cw, size_t ja, size_t jb, int node) {
+    if (node >= PROXY_NODES) return;
+    const size_t mid = ja + (jb - ja) / 2;
+    if (jb - ja >= 2 * PROXY_MIN_SAMPLES || node == 0) {
+        if (mid - ja >= PROXY_MIN_SAMPLES) add_proxies(cw, ja, mid, 2 * node + 1);
+        if (jb - mid >= PROXY_MIN_SAMPLES) add_proxies(cw, mid, jb, 2 * node + 2);
+    }
+    const proxy_sum *ps = &cw->proxies[node];
+    if (ps->contacts == 0) return;
+    const double x0 = cw->xs[ja], x1 = cw->xs[jb - 1];
+    for (size_t j = ja; j < jb; ++j) {
+        totals *t = &cw->acc[j - cw->j0];
+        const double x = cw->xs[j];
+        double num[3] = {0.0, 0.0, 0.0}, den = 0.0;
+        int exact = -1;
+        for (int k = 0; k <= PROXY_DEGREE && exact < 0; ++k) {
+            const double pk = k == PROXY_DEGREE ? x1 : x0 + (x1 - x0) * 0.5 * (1.0 - cw->cos_k[k]);
+            if (x == pk) {
+                exact = k;
+                break;
+            }
+            double wk = (k & 1 ? -1.0 : 1.0) / (x - pk);
+            if (k == 0 || k == PROXY_DEGREE) wk *= 0.5;
+            num[0] += wk * ps->at[k].F;
+            num[1] += wk * ps->at[k].A;
+            num[2] += wk * ps->at[k].L;
+            den += wk;
+        }
+        if (exact >= 0) {
+            t->F += ps->at[exact].F;
+            t->A += ps->at[exact].A;
+            t->L += ps->at[exact].L;
+        } else {
+            t->F += num[0] / den;
+            t->A += num[1] / den;
+            t->L += num[2] / den;
+        }
+        t->N += ps->contacts;
+    }
+}
+
 static void sample_partials(const mft_contact *c, enum branch b, const double *xs, size_t m,
                             size_t lb0, size_t lb1) {
-    const size_t sblocks = (m + SAMPLE_BLOCK - 1) / SAMPLE_BLOCK;
+    const size_t chunks = (m + SAMPLE_CHUNK - 1) / SAMPLE_CHUNK;
     const size_t n = b == BRANCH_LOADING ? c->count : c->active;
     const size_t width = 4 * m;
-    const long tasks = (long)((lb1 - lb0) * sblocks);
+    const long tasks = (long)((lb1 - lb0) * chunks);
 #pragma omp parallel for schedule(dynamic, 1)
     for (long task = 0; task < tasks; ++task) {
-        const size_t lb = lb0 + (size_t)task / sblocks, blk = (size_t)task % sblocks;
-        const size_t j0 = blk * SAMPLE_BLOCK;
-        const size_t j1 = j0 + SAMPLE_BLOCK < m ? j0 + SAMPLE_BLOCK : m;
+        const size_t lb = lb0 + (size_t)task / chunks, blk = (size_t)task % chunks;
+        const size_t j0 = blk * SAMPLE_CHUNK;
+        const size_t j1 = j0 + SAMPLE_CHUNK < m ? j0 + SAMPLE_CHUNK : m;
         double *part = c->partials + lb * width;
-        totals acc[SAMPLE_BLOCK];
+        totals acc[SAMPLE_CHUNK];
+        proxy_sum proxies[PROXY_NODES];
+        memset(proxies, 0, sizeof proxies);
         for (size_t j = j0; j < j1; ++j) acc[j - j0] = (totals){0.0, 0.0, 0.0, 0};
+        const double tail_tol =
+            b == BRANCH_VISCOELASTIC
+                ? fmax(PROXY_TOL, PROXY_PATH_FACTOR * (c->tol > 0.0 ? c->tol : MFT_MULLER_DEFAULT_TOLERANCE))
+                : PROXY_TOL;
+        chunk_walk cw = {c, b, xs, j0, acc, proxies, tail_tol, {0}};
+        for (int k = 0; k <= PROXY_DEGREE; ++k) cw.cos_k[k] = cos(MFT__PI * k / PROXY_DEGREE);
+        const int tree = j1 - j0 >= PROXY_MIN_SAMPLES && !c->direct_samples ? 0 : -1;
         size_t lo, hi;
         block_range(c, lb, n, &lo, &hi);
         for (size_t i = lo; i < hi; ++i) {
-            double sp[4] = {0.0, 0.0, 0.0, 0.0}; /* the JKR branch's last s = ā^(1/2) */
-            int known = 0;                        /* how many of them */
-            mft__path_cursor cursor = {0};
-            mft__path_view v = {0};
-            if (b == BRANCH_VISCOELASTIC) v = path_of(c, i);
-            for (size_t j = j0; j < j1; ++j) {
-                const double x = xs[j];
-                double d_bar, a_bar;
-                if (b == BRANCH_LOADING) {
-                    if (c->gap_m[i] > x) continue;
-                    d_bar = (x - c->gap_m[i]) / c->delta0_m[i];
-                } else if (b == BRANCH_ELASTIC) {
-                    if (x < c->release_m[i]) continue;
-                    d_bar = fmax((x - c->gap_m[i]) / c->delta0_m[i], MFT_JKR_D_FIXED_GRIP);
-                } else {
-                    if (!(x > c->release_m[i])) continue;
-                    d_bar = (x - c->gap_m[i]) / c->delta0_m[i];
-                }
-                if (b == BRANCH_VISCOELASTIC) {
-                    a_bar = mft__path_view_a_bar_at(&v, d_bar, &cursor);
-                } else {
-                    /* samples are evenly spaced: extrapolate s from the last four (cubic:
-                     * within ~1e-10 of the root, one Newton step), fewer at first */
-                    const double guess =
-                        known >= 4 ? 4.0 * sp[0] - 6.0 * sp[1] + 4.0 * sp[2] - sp[3]
-                        : known >= 2 ? 2.0 * sp[0] - sp[1]
-                                     : sp[0];
-                    const double s = mft__jkr_s_from_delta_bar_near(d_bar, guess);
-                    a_bar = s * s;
-                    sp[3] = sp[2];
-                    sp[2] = sp[1];
-                    sp[1] = sp[0];
-                    sp[0] = s;
-                    ++known;
-                }
-                if (!(a_bar > 0.0)) continue;
-                add_contact(c, i, a_bar, d_bar, &acc[j - j0]);
-            }
+            walker w = {{0.0, 0.0, 0.0, 0.0}, 0, 0.0, {0}, {0}};
+            if (b == BRANCH_VISCOELASTIC) w.v = path_of(c, i);
+            cover(&cw, i, &w, j0, j1, tree);
         }
+        if (tree == 0) add_proxies(&cw, j0, j1, 0);
         for (size_t j = j0; j < j1; ++j) totals_to_vector(acc[j - j0], part + 4 * j);
     }
 }
@@ -1028,6 +1257,8 @@ static double last_release(mft_contact *c) {
     for (size_t blk = 0; blk < c->blocks; ++blk) end = fmin(end, ends[blk]);
     return end + c->last_release_shift_m;
 }
+
+void mft__contact_sample_directly(mft_contact *c, int direct) { c->direct_samples = direct; }
 
 void mft__contact_shift_last_release(mft_contact *c, double shift_m) {
     c->last_release_shift_m = shift_m;

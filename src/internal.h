@@ -39,7 +39,7 @@ void mft__error_clear(mft_error *err);
 #define MFT__PI 3.14159265358979323846
 
 /* The calling thread's number in its OpenMP team (0 without OpenMP): the index of its work
- * objects (one Muller solver per thread). */
+ * objects (one Muller solver per thread). In src/contact.c, the module that runs the teams. */
 int mft__thread_index(void);
 
 /* True for a finite, strictly positive double. */
@@ -149,6 +149,9 @@ double mft__jkr_s_from_delta_bar_near(double delta_bar, double s_guess);
  * as if its bound had missed, so that the unloading must notice and sample its grid again. */
 struct mft_contact;
 void mft__contact_shift_last_release(struct mft_contact *c, double shift_m);
+/* For tests: every curve sample summed contact by contact (direct != 0), without the proxies
+ * of the aggregated sums (src/contact.c, sample_partials). */
+void mft__contact_sample_directly(struct mft_contact *c, int direct);
 
 /* ---- figures (src/plot.c) ---- */
 

@@ -1,12 +1,7 @@
-/* src/status.c: status strings (from the X-macro list in mft/status.h), error messages, and
- * small helpers every module shares. */
+/* src/status.c: status strings (from the X-macro list in mft/status.h) and error messages. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
-
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 #include "internal.h"
 
@@ -51,11 +46,3 @@ void mft__error_clear(mft_error *err) {
 }
 
 int mft__is_positive(double x) { return isfinite(x) && x > 0.0; }
-
-int mft__thread_index(void) {
-#ifdef _OPENMP
-    return omp_get_thread_num();
-#else
-    return 0;
-#endif
-}

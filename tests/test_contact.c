@@ -898,6 +898,72 @@ static void test_tabulated_paths_against_direct(void **state) {
     mft_surface_free(s);
 }
 
+/* The aggregated curve sums (Chebyshev proxies of the contributions, src/contact.c) against
+ * the same sums taken contact by contact: every curve row within 1e-11 of the curve's largest
+ * value on the JKR branches, 1e-10 on the viscoelastic ones (the proxies' targets: 1e-12 of
+ * each contribution, 10 tol of a Muller path's, whose dense output is good to ~100 tol), the
+ * contacts exactly, the loading result and the hysteresis the same bits, the pull-off (located
+ * on the exact total from the samples' bracket) within 1e-12; and the proxies were used (some
+ * row differs). */
+static void assert_curves_close(mft_curve a, mft_curve b, double tol, int *differs) {
+    assert_int_equal(a.count, b.count);
+    double F = 0.0, A = 0.0, L = 0.0;
+    for (size_t k = 0; k < b.count; ++k) {
+        F = fmax(F, fabs(b.force_N[k]));
+        A = fmax(A, b.area_m2[k]);
+        L = fmax(L, b.contact_line_m[k]);
+    }
+    for (size_t k = 0; k < a.count; ++k) {
+        /* the same samples; the pull-off's row where each located it */
+        support_assert_rel(a.delta_m[k], b.delta_m[k], 1e-6, "approach");
+        assert_int_equal(a.contacts[k], b.contacts[k]);
+        if (fabs(a.force_N[k] - b.force_N[k]) > tol * F ||
+            fabs(a.area_m2[k] - b.area_m2[k]) > tol * A ||
+            fabs(a.contact_line_m[k] - b.contact_line_m[k]) > tol * L)
+            fail_msg("row %zu at %.17g m: load %.17g / %.17g N, area %.17g / %.17g m^2", k,
+                     a.delta_m[k], a.force_N[k], b.force_N[k], a.area_m2[k], b.area_m2[k]);
+        *differs |= a.force_N[k] != b.force_N[k] || a.area_m2[k] != b.area_m2[k];
+    }
+}
+
+static void test_aggregated_sums_against_direct(void **state) {
+    (void)state;
+    mft_surface *s = paper_random(5e-3, 11);
+    mft_error err = {0};
+    mft_contact *fast = mft_contact_create(s, &PAPER, R_LENS, 1000, &err);
+    mft_contact *direct = mft_contact_create(s, &PAPER, R_LENS, 1000, &err);
+    assert_non_null(fast);
+    assert_non_null(direct);
+    mft__contact_sample_directly(direct, 1);
+    mft_loading_result Lf, Ld;
+    assert_int_equal(mft_contact_load(fast, F_MAX, &Lf, &err), MFT_OK);
+    assert_int_equal(mft_contact_load(direct, F_MAX, &Ld, &err), MFT_OK);
+    assert_memory_equal(&Lf, &Ld, sizeof Lf);
+    assert_true(Lf.contacts_at_max > 50);
+    int differs[3] = {0, 0, 0};
+    assert_curves_close(mft_contact_loading_curve(fast), mft_contact_loading_curve(direct), 1e-11,
+                        &differs[0]);
+    for (int v = -1; v < 3; ++v) {
+        const unsigned mode = v < 0 ? MFT_UNLOADING_ELASTIC : MFT_UNLOADING_VISCOELASTIC;
+        const double beta = v < 0 ? NAN : mft_beta_from_velocity(&PAPER, VELOCITIES[v], V_FACTOR);
+        mft_unloading_result Uf, Ud;
+        assert_int_equal(mft_contact_unload(fast, mode, beta, 0.0, &Uf, &err), MFT_OK);
+        assert_int_equal(mft_contact_unload(direct, mode, beta, 0.0, &Ud, &err), MFT_OK);
+        /* the pull-off is located on the exact total, from the bracket the samples give */
+        support_assert_rel(Uf.pull_off_N, Ud.pull_off_N, 1e-12, "pull-off");
+        /* a smooth minimum: its place is known to about the square root of its value's */
+        support_assert_rel(Uf.delta_at_pull_off_m, Ud.delta_at_pull_off_m, 1e-6, "its approach");
+        assert_true(Uf.delta_at_release_m == Ud.delta_at_release_m);
+        assert_true(Uf.hysteresis_J == Ud.hysteresis_J);
+        assert_curves_close(mft_contact_unloading_curve(fast), mft_contact_unloading_curve(direct),
+                            v < 0 ? 1e-11 : 1e-10, &differs[v < 0 ? 1 : 2]);
+    }
+    assert_true(differs[0] && differs[1] && differs[2]);
+    mft_contact_free(fast);
+    mft_contact_free(direct);
+    mft_surface_free(s);
+}
+
 static void test_split_bad_arguments(void **state) {
     (void)state;
     mft_surface *s = paper_random(1.5e-3, 3);
@@ -931,6 +997,7 @@ int main(void) {
         cmocka_unit_test(test_split_cycle_equals_unsplit),
         cmocka_unit_test(test_streamed_paths_equal_kept),
         cmocka_unit_test(test_tabulated_paths_against_direct),
+        cmocka_unit_test(test_aggregated_sums_against_direct),
         cmocka_unit_test(test_split_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
