@@ -116,6 +116,7 @@ struct mft_contact {
     void *progress_user;
 
     curve_buffer load_curve, unload_curve;
+    mft__jkr_table *jkr_table; /* the JKR branch for the curve samples */
     double *sample_m;        /* work arrays: sample abscissae ... */
     totals *sample_totals;   /* ... and the totals there */
 };
@@ -180,6 +181,7 @@ void mft_contact_free(mft_contact *c) {
     curve_release(&c->load_curve);
     curve_release(&c->unload_curve);
     free(c->sample_m);
+    free(c->jkr_table);
     free(c->sample_totals);
     free(c->partials);
     free(c->reduced);
@@ -267,6 +269,8 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     c->sample_capacity = samples;
     c->sample_m = malloc(samples * sizeof(double));
     c->sample_totals = malloc(samples * sizeof(totals));
+    c->jkr_table = malloc(sizeof *c->jkr_table);
+    if (c->jkr_table != NULL) mft__jkr_table_init(c->jkr_table);
     /* the widest block vector: 4 totals per sample (or zoom point), or one value per block */
     const size_t points = samples > PULL_OFF_ZOOM + 1 ? samples : PULL_OFF_ZOOM + 1;
     c->vector_width = 4 * points > c->blocks ? 4 * points : c->blocks;
@@ -278,7 +282,7 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     if (!c->gap_m || !c->radius_m || !c->a0_m || !c->delta0_m || !c->F0_N || !c->a_max_bar ||
         !c->release_m || !c->path_store || !c->path_offset || !c->path_count ||
         !c->path_switch || !c->path_base || !c->scalars || !c->path_work_bar || !c->path_steps || !solvers_ok || !c->sample_m ||
-        !c->sample_totals || !c->partials || !c->reduced || !c->block_values ||
+        !c->sample_totals || !c->jkr_table || !c->partials || !c->reduced || !c->block_values ||
         !curve_alloc(&c->load_curve, curve_points + 1) ||
         !curve_alloc(&c->unload_curve, curve_points + 2 * releases + 2))
         goto nomem;
@@ -512,24 +516,15 @@ typedef struct {
     size_t contacts;
 } proxy_sum;
 
-/* A contact's walk through the samples: the JKR branch's last roots s = ā^(1/2) (for the warm
- * start), its Muller path and cursor. */
+/* A contact's walk through the samples: its Muller path and cursor. */
 typedef struct {
-    double sp[4];
-    int known;
-    double d_last; /* δ̄ of sp[0] */
     mft__path_cursor cursor;
     mft__path_view v;
 } walker;
 
-/* Below this f' = 12s³ − 2 (near the fold, f' = 0 at the fixed-grip release) the Taylor
- * predictor is not used: the last root is the guess. */
-#define JKR_PREDICTOR_SLOPE 0.5
-
-/* Adds contact i's contributions at x[0 .. count) (monotone) to acc[0 .. count). With even, the
- * points are evenly spaced and the JKR root is extrapolated from the last four. */
+/* Adds contact i's contributions at x[0 .. count) (monotone) to acc[0 .. count). */
 static void walk_contact(const mft_contact *c, enum branch b, size_t i, walker *w,
-                         const double *x, size_t count, int even, totals *acc) {
+                         const double *x, size_t count, totals *acc) {
     for (size_t j = 0; j < count; ++j) {
         double d_bar, a_bar;
         if (b == BRANCH_LOADING) {
@@ -537,7 +532,8 @@ static void walk_contact(const mft_contact *c, enum branch b, size_t i, walker *
             d_bar = (x[j] - c->gap_m[i]) / c->delta0_m[i];
         } else if (b == BRANCH_ELASTIC) {
             if (x[j] < c->release_m[i]) continue;
-            d_bar = fmax((x[j] - c->gap_m[i]) / c->delta0_m[i], MFT_JKR_D_FIXED_GRIP);
+            d_bar = (x[j] - c->gap_m[i]) / c->delta0_m[i];
+            if (d_bar < MFT_JKR_D_FIXED_GRIP) d_bar = MFT_JKR_D_FIXED_GRIP;
         } else {
             if (!(x[j] > c->release_m[i])) continue;
             d_bar = (x[j] - c->gap_m[i]) / c->delta0_m[i];
@@ -545,28 +541,8 @@ static void walk_contact(const mft_contact *c, enum branch b, size_t i, walker *
         if (b == BRANCH_VISCOELASTIC) {
             a_bar = mft__path_view_a_bar_at(&w->v, d_bar, &w->cursor);
         } else {
-            /* evenly spaced: extrapolate s from the last four (cubic: within ~1e-10 of the
-             * root, one Newton step); otherwise (or fewer) the last root's Taylor polynomial
-             * of second order, from 3s⁴ − 2s = δ̄: s' = 1/f', s'' = −36 s² s'³ (f' = 12s³ − 2) */
-            const double *sp = w->sp;
-            double guess = sp[0];
-            if (even && w->known >= 4) {
-                guess = 4.0 * sp[0] - 6.0 * sp[1] + 4.0 * sp[2] - sp[3];
-            } else if (w->known >= 1) {
-                const double fp = 12.0 * sp[0] * sp[0] * sp[0] - 2.0;
-                if (fp > JKR_PREDICTOR_SLOPE) {
-                    const double s1 = 1.0 / fp, h = d_bar - w->d_last;
-                    guess = sp[0] + h * (s1 - 18.0 * sp[0] * sp[0] * s1 * s1 * s1 * h);
-                }
-            }
-            const double s = mft__jkr_s_from_delta_bar_near(d_bar, guess);
+            const double s = mft__jkr_s_from_table(c->jkr_table, d_bar);
             a_bar = s * s;
-            w->sp[3] = sp[2];
-            w->sp[2] = sp[1];
-            w->sp[1] = sp[0];
-            w->sp[0] = s;
-            w->known = even ? w->known + 1 : 1;
-            w->d_last = d_bar;
         }
         if (!(a_bar > 0.0)) continue;
         add_contact(c, i, a_bar, d_bar, &acc[j]);
@@ -584,7 +560,8 @@ static int in_contact(const mft_contact *c, enum branch b, size_t i, double x) {
  * PROXY_RHO around [centre − half, centre + half]: that ellipse has its foci at the ends and
  * the sum of the distances to them (ρ + 1/ρ)·half. */
 static int outside_ellipse(double zr, double zi, double centre, double half) {
-    const double a = hypot(zr - (centre - half), zi), b = hypot(zr - (centre + half), zi);
+    const double u = zr - (centre - half), v = zr - (centre + half);
+    const double a = sqrt(u * u + zi * zi), b = sqrt(v * v + zi * zi);
     return a + b >= (PROXY_RHO + 1.0 / PROXY_RHO) * half;
 }
 
@@ -610,22 +587,24 @@ static int proxy_plausible(const mft_contact *c, enum branch b, size_t i, double
     return 1;
 }
 
-/* The last two Chebyshev coefficients of the interpolant through the values v[k].F (which 0),
- * .A (1) or .L (2) at the Lobatto points (cos_k = cos(πk/PROXY_DEGREE)) are below PROXY_TOL of
- * the largest value. */
-static int tail_small(const totals *v, int which, const double *cos_k, double tol) {
-    double last = 0.0, before = 0.0, size = 0.0;
+/* Whether the last two Chebyshev coefficients of the interpolants through the load, area and
+ * contact line at the Lobatto points are each below tol of the largest value. They are
+ * c_P = Σ'' v_k (−1)^k / P and c_(P−1) = 2 Σ'' v_k (−1)^k cos(πk/P) / P (Σ'': the end terms
+ * halved), the weights of which are last_w and before_w. */
+static int tail_small(const totals *v, const double *last_w, const double *before_w, double tol) {
+    double last[3] = {0.0, 0.0, 0.0}, before[3] = {0.0, 0.0, 0.0}, size[3] = {0.0, 0.0, 0.0};
     for (int k = 0; k <= PROXY_DEGREE; ++k) {
-        const double value = which == 0 ? v[k].F : which == 1 ? v[k].A : v[k].L;
-        const double f = value * (k == 0 || k == PROXY_DEGREE ? 0.5 : 1.0);
-        const double sign = k & 1 ? -1.0 : 1.0;
-        last += sign * f;
-        before += sign * f * cos_k[k];
-        size = fmax(size, fabs(value));
+        const double f[3] = {v[k].F, v[k].A, v[k].L};
+        for (int q = 0; q < 3; ++q) {
+            last[q] += last_w[k] * f[q];
+            before[q] += before_w[k] * f[q];
+            const double m = f[q] < 0.0 ? -f[q] : f[q];
+            size[q] = m > size[q] ? m : size[q];
+        }
     }
-    last *= 1.0 / PROXY_DEGREE; /* c_P carries a second half */
-    before *= 2.0 / PROXY_DEGREE;
-    return fabs(last) + fabs(before) <= tol * size;
+    for (int q = 0; q < 3; ++q)
+        if (!(fabs(last[q]) + fabs(before[q]) <= tol * size[q])) return 0;
+    return 1;
 }
 
 typedef struct {
@@ -637,6 +616,7 @@ typedef struct {
     proxy_sum *proxies; /* [PROXY_NODES] */
     double tail_tol;
     double cos_k[PROXY_DEGREE + 1];
+    double last_w[PROXY_DEGREE + 1], before_w[PROXY_DEGREE + 1]; /* see tail_small */
 } chunk_walk;
 
 /* Contact i on samples [ja, jb) of the chunk, tree node `node` (−1: below the tree). */
@@ -653,9 +633,9 @@ static void cover(chunk_walk *cw, size_t i, walker *w, size_t ja, size_t jb, int
                 v[k] = (totals){0.0, 0.0, 0.0, 0};
             }
             pts[PROXY_DEGREE] = x1;
-            walk_contact(c, cw->b, i, w, pts, PROXY_DEGREE + 1, 0, v);
-            if (v[0].N == 1 && v[PROXY_DEGREE].N == 1 && tail_small(v, 0, cw->cos_k, cw->tail_tol) &&
-                tail_small(v, 1, cw->cos_k, cw->tail_tol) && tail_small(v, 2, cw->cos_k, cw->tail_tol)) {
+            walk_contact(c, cw->b, i, w, pts, PROXY_DEGREE + 1, v);
+            if (v[0].N == 1 && v[PROXY_DEGREE].N == 1 &&
+                tail_small(v, cw->last_w, cw->before_w, cw->tail_tol)) {
                 proxy_sum *ps = &cw->proxies[node];
                 for (int k = 0; k <= PROXY_DEGREE; ++k) {
                     ps->at[k].F += v[k].F;
@@ -674,7 +654,7 @@ static void cover(chunk_walk *cw, size_t i, walker *w, size_t ja, size_t jb, int
             return;
         }
     }
-    walk_contact(c, cw->b, i, w, cw->xs + ja, jb - ja, 1, cw->acc + (ja - cw->j0));
+    walk_contact(c, cw->b, i, w, cw->xs + ja, jb - ja, cw->acc + (ja - cw->j0));
 }
 
 /* The tree node `node` on samples [ja, jb): its proxied contacts' interpolant at each sample
@@ -740,13 +720,18 @@ static void sample_partials(const mft_contact *c, enum branch b, const double *x
             b == BRANCH_VISCOELASTIC
                 ? fmax(PROXY_TOL, PROXY_PATH_FACTOR * (c->tol > 0.0 ? c->tol : MFT_MULLER_DEFAULT_TOLERANCE))
                 : PROXY_TOL;
-        chunk_walk cw = {c, b, xs, j0, acc, proxies, tail_tol, {0}};
-        for (int k = 0; k <= PROXY_DEGREE; ++k) cw.cos_k[k] = cos(MFT__PI * k / PROXY_DEGREE);
+        chunk_walk cw = {c, b, xs, j0, acc, proxies, tail_tol, {0}, {0}, {0}};
+        for (int k = 0; k <= PROXY_DEGREE; ++k) {
+            cw.cos_k[k] = cos(MFT__PI * k / PROXY_DEGREE);
+            const double w = (k & 1 ? -1.0 : 1.0) * (k == 0 || k == PROXY_DEGREE ? 0.5 : 1.0);
+            cw.last_w[k] = w / PROXY_DEGREE;
+            cw.before_w[k] = 2.0 * w * cw.cos_k[k] / PROXY_DEGREE;
+        }
         const int tree = j1 - j0 >= PROXY_MIN_SAMPLES && !c->direct_samples ? 0 : -1;
         size_t lo, hi;
         block_range(c, lb, n, &lo, &hi);
         for (size_t i = lo; i < hi; ++i) {
-            walker w = {{0.0, 0.0, 0.0, 0.0}, 0, 0.0, {0}, {0}};
+            walker w = {{0}, {0}};
             if (b == BRANCH_VISCOELASTIC) w.v = path_of(c, i);
             cover(&cw, i, &w, j0, j1, tree);
         }

@@ -138,10 +138,19 @@ void mft__path_table_free(mft__path_table *table);
 mft_status mft__path_table_path(const mft__path_table *table, mft_muller_path *path, double K,
                                 double a_bar_start, double delta_bar_start, double stop_bar);
 
-/* Stable-branch s = ā^(1/2) for δ̄ >= δ̄_c (ā = s², as mft_jkr_a_bar_from_delta_bar), from a
- * guess of s: the previous root of a monotone sequence, or better its linear extrapolation
- * from the two previous ones (one or two Newton steps instead of six or more). */
-double mft__jkr_s_from_delta_bar_near(double delta_bar, double s_guess);
+/* Stable-branch s = ā^(1/2) for δ̄ >= δ̄_c (ā = s², as mft_jkr_a_bar_from_delta_bar) without
+ * iterating to convergence: a cubic Hermite table of s in t = (δ̄ − δ̄_c)^(1/2), where s is
+ * analytic through the fold (s − s_c ∝ t), gives a start within ~1e-8, and two Newton steps
+ * take it to rounding. No evaluation depends on the one before, so a run of them pipelines
+ * (the curve sums: src/contact.c). Beyond the table (δ̄ > MFT__JKR_TABLE_T_MAX² + δ̄_c), the
+ * cold inversion. */
+#define MFT__JKR_TABLE_STEPS 1280
+#define MFT__JKR_TABLE_T_MAX 10.0
+typedef struct {
+    double s[MFT__JKR_TABLE_STEPS + 1], ds_dt[MFT__JKR_TABLE_STEPS + 1];
+} mft__jkr_table;
+void mft__jkr_table_init(mft__jkr_table *table);
+double mft__jkr_s_from_table(const mft__jkr_table *table, double delta_bar);
 
 /* ---- contacts (src/contact.c) ---- */
 

@@ -84,16 +84,35 @@ double mft_jkr_a_bar_from_delta_bar(double delta_bar) {
     return s * s;
 }
 
-double mft__jkr_s_from_delta_bar_near(double delta_bar, double s_guess) {
-    double s = s_guess;
-    if (!(s > FIXED_GRIP_S * (1.0 + 1e-3)) || !(delta_bar >= MFT_JKR_D_FIXED_GRIP) ||
-        !isfinite(delta_bar))
-        return s_from_delta_bar(delta_bar);
-    const double f = 3.0 * s * s * s * s - 2.0 * s - delta_bar;
-    /* from below, one Newton step lands above the root (the tangent of a convex function lies
-     * below it) */
-    if (f < 0.0) s -= f / (12.0 * s * s * s - 2.0);
-    return newton_from_above(s, delta_bar, FIXED_GRIP_S);
+void mft__jkr_table_init(mft__jkr_table *table) {
+    const double h = MFT__JKR_TABLE_T_MAX / MFT__JKR_TABLE_STEPS;
+    /* at the fold δ̄ − δ̄_c = f''(s_c)(s − s_c)²/2, f'' = 36 s²: ds/dt = (2/f''(s_c))^(1/2) */
+    table->s[0] = FIXED_GRIP_S;
+    table->ds_dt[0] = sqrt(2.0 / (36.0 * FIXED_GRIP_S * FIXED_GRIP_S));
+    for (int k = 1; k <= MFT__JKR_TABLE_STEPS; ++k) {
+        const double t = h * k, s = s_from_delta_bar(MFT_JKR_D_FIXED_GRIP + t * t);
+        table->s[k] = s;
+        table->ds_dt[k] = 2.0 * t / (12.0 * s * s * s - 2.0); /* dδ̄/dt = 2t, dδ̄/ds = f'(s) */
+    }
+}
+
+double mft__jkr_s_from_table(const mft__jkr_table *table, double delta_bar) {
+    const double h = MFT__JKR_TABLE_T_MAX / MFT__JKR_TABLE_STEPS;
+    const double u = delta_bar - MFT_JKR_D_FIXED_GRIP;
+    if (!(u >= 0.0)) return s_from_delta_bar(delta_bar); /* NaN below δ̄_c */
+    const double x = sqrt(u) / h;
+    if (!(x < MFT__JKR_TABLE_STEPS)) return s_from_delta_bar(delta_bar);
+    const int k = (int)x;
+    const double r = x - k, r2 = r * r, r3 = r2 * r;
+    double s = (2.0 * r3 - 3.0 * r2 + 1.0) * table->s[k] +
+               (r3 - 2.0 * r2 + r) * h * table->ds_dt[k] + (3.0 * r2 - 2.0 * r3) * table->s[k + 1] +
+               (r3 - r2) * h * table->ds_dt[k + 1];
+    for (int it = 0; it < 2; ++it) {
+        const double s2 = s * s, df = 12.0 * s2 * s - 2.0;
+        if (!(df > 0.0)) break; /* at the fold itself the table is exact */
+        s -= (3.0 * s2 * s2 - 2.0 * s - delta_bar) / df;
+    }
+    return s;
 }
 
 double mft_jkr_a_bar_from_load_bar(double load_bar) {

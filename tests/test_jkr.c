@@ -71,39 +71,36 @@ static void test_inversions_round_trip(void **state) {
     assert_rel(mft_jkr_a_bar_from_delta_bar(MFT_JKR_D_FIXED_GRIP), MFT_JKR_A_FIXED_GRIP, 1e-7);
 }
 
-/* The warm-started inversion that the curve sums use, fed as they feed it (the linear
- * extrapolation of s = ā^(1/2) from the two previous samples of an evenly spaced sequence,
- * loading upwards and unloading down to δ̄_c, at coarse and fine spacings): the same root as
- * the cold inversion to rounding (to √ε at the fold, where the root is double), on the
- * equation to rounding. */
-static void test_warm_inversion_follows_sequences(void **state) {
+/* The table inversion that the curve sums use (a cubic Hermite start in t = (δ̄ − δ̄_c)^(1/2)
+ * and two Newton steps), on 4·10^6 approaches from δ̄_c to 150 (past the table's end, where it
+ * inverts cold), denser at the fold: the root of the cold inversion to rounding (to √ε at the
+ * fold, where the root is double), on the equation to rounding; NaN below δ̄_c. */
+static void test_table_inversion(void **state) {
     (void)state;
-    const double spacings[] = {0.5, 0.014, 1e-4};
-    for (int q = 0; q < 3; ++q) {
-        for (int dir = 0; dir < 2; ++dir) {
-            const double from = dir ? 30.0 : 0.0, to = dir ? MFT_JKR_D_FIXED_GRIP : 30.0;
-            const int n = (int)(fabs(to - from) / spacings[q]);
-            double s1 = 0.0, s2 = 0.0, worst = 0.0;
-            for (int j = 0; j <= n; ++j) {
-                const double d = j == n ? to : from + (to - from) * j / n;
-                const double s = mft__jkr_s_from_delta_bar_near(d, s2 > 0.0 ? 2.0 * s1 - s2 : s1);
-                const double a = s * s, cold = mft_jkr_a_bar_from_delta_bar(d);
-                /* both roots are exact to their residual: a relative error of ā of about
-                 * 2ε(3s⁴ + 2s + |δ̄|)/(s·f'(s)), large only at the fold δ̄_c (a double root) */
-                const double cond = 2.0 * (3.0 * s * s * s * s + 2.0 * s + fabs(d)) /
-                                    (s * fmax(12.0 * s * s * s - 2.0, 1e-300));
-                const double eps = 2.220446049250313e-16;
-                if (d >= MFT_JKR_D_FIXED_GRIP + 1e-6)
-                    worst = fmax(worst, fabs(a - cold) / cold / (cond * eps));
-                else
-                    assert_true(fabs(a - cold) <= 1e-7 * cold);
-                assert_true(fabs(mft_jkr_equilibrium_delta_bar(a) - d) <= 1e-13 * (1.0 + fabs(d)));
-                s2 = s1;
-                s1 = s;
-            }
-            assert_true(worst <= 8.0);
-        }
+    static mft__jkr_table table;
+    mft__jkr_table_init(&table);
+    double worst = 0.0;
+    const int n = 4000000;
+    for (int j = 0; j <= n; ++j) {
+        const double q = (double)j / n, d = MFT_JKR_D_FIXED_GRIP + q * q * 150.0;
+        const double s = mft__jkr_s_from_table(&table, d);
+        const double a = s * s, cold = mft_jkr_a_bar_from_delta_bar(d);
+        /* both roots are exact to their residual: a relative error of ā of about
+         * 2ε(3s⁴ + 2s + |δ̄|)/(s·f'(s)), large only at the fold δ̄_c (a double root) */
+        const double cond = 2.0 * (3.0 * s * s * s * s + 2.0 * s + fabs(d)) /
+                            (s * fmax(12.0 * s * s * s - 2.0, 1e-300));
+        const double eps = 2.220446049250313e-16;
+        if (d >= MFT_JKR_D_FIXED_GRIP + 1e-6)
+            worst = fmax(worst, fabs(a - cold) / cold / (cond * eps));
+        else
+            assert_true(fabs(a - cold) <= 1e-7 * cold);
+        assert_true(fabs(mft_jkr_equilibrium_delta_bar(a) - d) <= 1e-13 * (1.0 + fabs(d)));
     }
+    assert_true(worst <= 8.0);
+    assert_true(mft__jkr_s_from_table(&table, MFT_JKR_D_FIXED_GRIP) ==
+                sqrt(mft_jkr_a_bar_from_delta_bar(MFT_JKR_D_FIXED_GRIP)));
+    assert_true(isnan(mft__jkr_s_from_table(&table, MFT_JKR_D_FIXED_GRIP - 1e-9)));
+    assert_true(isnan(mft__jkr_s_from_table(&table, NAN)));
 }
 
 static void test_critical_points(void **state) {
@@ -171,7 +168,7 @@ int main(void) {
         cmocka_unit_test(test_scales_match_dimensional_jkr),
         cmocka_unit_test(test_equilibrium_load_matches_paper_eq1),
         cmocka_unit_test(test_inversions_round_trip),
-        cmocka_unit_test(test_warm_inversion_follows_sequences),
+        cmocka_unit_test(test_table_inversion),
         cmocka_unit_test(test_critical_points),
         cmocka_unit_test(test_eah_closed_form_and_quadrature),
         cmocka_unit_test(test_release_rate_off_equilibrium),
