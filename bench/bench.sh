@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# bench/bench.sh [--reference] [--path-memory MIB] [--repeat R] [N...]: times full cycles on random patterns of N
+# bench/bench.sh [--reference] [--paths MODE] [--path-memory MIB] [--repeat R] [N...]: times full cycles on random patterns of N
 # caps under a nearly flat lens (R_L = 1000 m), loaded so that almost every cap touches
 # (F_max = 2e-4 N per cap): loading curve, elastic unloading and one viscoelastic unloading
 # (2 um/s), 1000-point curves, surfaces not written. Reports the median wall time of R runs,
 # the peak memory, micro-contacts per second and the pull-off and hysteresis (to compare
-# accuracy across versions). --reference runs the Muller paths at tolerance 1e-13 (the
-# accuracy baseline); --path-memory is passed to mft run (0: the paths always streamed).
+# accuracy across versions). --reference integrates every Muller path directly at tolerance
+# 1e-13 (the accuracy baseline); --paths (auto, direct, tabulated) and --path-memory are
+# passed to mft run (--path-memory 0: the paths always streamed).
 # Default N: 1000 10000 100000. RSS/cap is the peak RSS over the caps (the asperity list
 # itself is 32 bytes a cap).
 set -euo pipefail
@@ -13,11 +14,13 @@ cd "$(dirname "$0")/.."
 mft=${MFT:-build/mft}
 tol=""
 paths=""
+mode=""
 repeat=3
 sizes=()
 while [ $# -gt 0 ]; do
     case $1 in
-    --reference) tol="--tolerance 1e-13"; shift ;;
+    --reference) tol="--tolerance 1e-13"; mode="--paths direct"; shift ;;
+    --paths) mode="--paths $2"; shift 2 ;;
     --path-memory) paths="--path-memory $2"; shift 2 ;;
     --repeat) repeat=$2; shift 2 ;;
     *) sizes+=("$1"); shift ;;
@@ -59,7 +62,7 @@ INI
     times=()
     rss=0
     for ((r = 0; r < repeat; r++)); do
-        /usr/bin/time -f "%e %M" -o "$work/time" "$mft" run "$work/b.ini" -q --force $tol $paths \
+        /usr/bin/time -f "%e %M" -o "$work/time" "$mft" run "$work/b.ini" -q --force $tol $mode $paths \
             -o "$work/out" >/dev/null
         read -r t m <"$work/time"
         times+=("$t")

@@ -1586,8 +1586,11 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
         MFT__TRY(prepare_table(c, err));
         r.paths_tabulated = c->table != NULL;
         r.reference_paths = c->table_info.reference_paths + c->table_info.checked_paths;
-        c->streamed = (double)c->active * PATH_NODES_NOMINAL * 2.0 * sizeof(double) >
-                      (double)c->path_budget;
+        /* tabulated paths cost less to interpolate again than to keep (and the memory a
+         * kept path needs is read from main memory when sampled): streamed */
+        c->streamed = c->table != NULL || (double)c->active * PATH_NODES_NOMINAL * 2.0 *
+                                                      sizeof(double) >
+                                              (double)c->path_budget;
         if (c->streamed) {
             const mft_status st = unload_streamed(c, &r, &delta_end, &m, err);
             if (st != MFT_OK) return st;

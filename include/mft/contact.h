@@ -159,7 +159,8 @@ double mft_contact_unloading_load_N(const mft_contact *contact, double delta_m);
  * samples summed and its paths dropped, and at the end each path is integrated again only down
  * to the pull-off's neighbourhood, whose nodes are kept for locating it. That costs a second,
  * partial integration and leaves about 200 bytes per contact. Both ways give the same bits.
- * Every part of a split cycle must be given the same budget. */
+ * Tabulated paths (mft_contact_set_paths) are always streamed: interpolating one again costs
+ * less than keeping it. Every part of a split cycle must be given the same budget. */
 #define MFT_CONTACT_PATH_BUDGET ((size_t)512 << 20)
 void mft_contact_set_path_budget(mft_contact *contact, size_t bytes);
 
