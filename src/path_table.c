@@ -34,8 +34,9 @@
 #define S_DEGREE 8
 #define LNK_PANEL_WIDTH 0.04
 #define K_DEGREE 3
-/* A range narrower than this is a point: one interpolation node. */
-#define POINT_RANGE 1e-9
+/* A range narrower than this is a point: one interpolation node, its value used across the
+ * range (the paths' features vary by O(1) per unit of s and ln K). */
+#define POINT_RANGE 1e-12
 #define REFERENCE_TOLERANCE_FACTOR 1e-2
 /* What the check paths may miss by, in units of the tolerance: the grid values and δ̄_d (the
  * integration's own accuracy is about 1 tol), the dense output between nodes (the bound the
@@ -171,7 +172,12 @@ void mft__path_table_free(mft__path_table *table) {
 
 /* The panel of (s, ln K), and the weights of its reference paths there; 0 outside the table. */
 static const panel *weights_at(const mft__path_table *t, double s, double lk, double *w) {
-    const double fs = (s - t->s_lo) / t->hs, fk = t->nk == 1 && t->qk == 0 ? 0.0 : (lk - t->lk_lo) / t->hk;
+    /* a range that is a point has one node, and no panel width */
+    if ((t->qs == 0 && !(fabs(s - t->s_lo) <= POINT_RANGE)) ||
+        (t->qk == 0 && !(fabs(lk - t->lk_lo) <= POINT_RANGE)))
+        return NULL;
+    const double fs = t->qs == 0 ? 0.0 : (s - t->s_lo) / t->hs;
+    const double fk = t->qk == 0 ? 0.0 : (lk - t->lk_lo) / t->hk;
     const double slack = 1e-9; /* rounding at the ends of the ranges */
     if (!(fs >= -slack && fs <= (double)t->ns + slack && fk >= -slack &&
           fk <= (double)t->nk + slack))

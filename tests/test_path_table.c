@@ -164,6 +164,25 @@ static void test_stopped_path_and_threads(void **state) {
     mft__path_table_free(t2);
 }
 
+/* Ranges that are points (equal radii, equal starts): one node in that direction, the
+ * direct path's values there, and nothing beside it. */
+static void test_point_ranges(void **state) {
+    fixture *f = *state;
+    mft__path_table_info info;
+    mft__path_table *t = table_of(f, 0.25, 1.05, 1.05, 1.2, 1.2, &info);
+    assert_int_equal(info.panels, 1);
+    assert_int_equal(info.reference_paths, 2); /* the grid's path and the one reference */
+    compare_with_direct(f, t, 0.25, 1.05, 1.2, 2e-9);
+    const double d = mft_jkr_equilibrium_delta_bar(1.3);
+    assert_int_equal(mft__path_table_path(t, f->table_path, 1.05, 1.3, d, -INFINITY), MFT_ERR_RANGE);
+    mft__path_table_free(t);
+    /* equal radii only: panels in ā_s, one node in K */
+    t = table_of(f, 0.25, 1.05, 1.05, 0.9, 1.5, &info);
+    assert_true(info.panels >= 4);
+    for (int k = 0; k < 6; ++k) compare_with_direct(f, t, 0.25, 1.05, spread(0.9, 1.5, k, 0.3), 2e-9);
+    mft__path_table_free(t);
+}
+
 /* What is not tabulated: the stiff quasi-elastic limit, tolerances the reference paths cannot
  * beat by 100, ranges that are not ranges. */
 static void test_refused(void **state) {
@@ -188,6 +207,7 @@ int main(void) {
         cmocka_unit_test(test_paper_law_against_direct),
         cmocka_unit_test(test_other_law_against_direct),
         cmocka_unit_test(test_stopped_path_and_threads),
+        cmocka_unit_test(test_point_ranges),
         cmocka_unit_test(test_refused),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
