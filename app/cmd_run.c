@@ -109,7 +109,7 @@ int cli_progress_paths(size_t done, size_t total, void *user) {
     clock_gettime(CLOCK_MONOTONIC, &now);
     if (seconds_between(ps->last, now) < 0.5) return 0;
     ps->last = now;
-    fprintf(stderr, "mft: cycle %zu of %zu: Muller paths %.0f %% (%zu of %zu integrations)\n",
+    fprintf(stderr, "mft: cycle %zu of %zu: Muller paths %.0f %% (%zu of %zu paths)\n",
             ps->done + 1, ps->total, 100.0 * (double)done / (double)total, done, total);
     return 0;
 }

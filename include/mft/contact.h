@@ -139,7 +139,7 @@ mft_curve mft_contact_loading_curve(const mft_contact *contact);
 mft_curve mft_contact_unloading_curve(const mft_contact *contact);
 
 /* Progress of a viscoelastic unloading, the long part of a large cycle: called with the Muller
- * path integrations done and their number (this part's contacts, on a split cycle; twice them
+ * paths done (integrated or interpolated) and their number (this part's contacts, on a split cycle; twice them
  * when the paths are streamed, see mft_contact_set_path_budget), from
  * one thread at a time (any of the cycle's threads), about every 1 % and at the end; a non-zero return stops the unloading, which then
  * fails with MFT_ERR_INTERRUPTED (the loaded state stays: unload again or load anew). fn NULL:
