@@ -40,6 +40,8 @@
 #define PULL_OFF_ZOOM 32
 /* Nodes a Muller path is assumed to have when deciding whether the paths fit the budget. */
 #define PATH_NODES_NOMINAL 256
+/* auto tabulates the paths when the table's paths times this are at most the contacts */
+#define TABLE_COST_SHARE 8.0
 
 enum branch { BRANCH_LOADING, BRANCH_ELASTIC, BRANCH_VISCOELASTIC };
 
@@ -1074,9 +1076,8 @@ static mft_status prepare_table(mft_contact *c, mft_error *err) {
     mft__path_table_free(c->table);
     c->table = NULL;
     memset(&c->table_info, 0, sizeof c->table_info);
-    const int wanted = c->paths_mode == MFT_PATHS_TABULATED ||
-                       (c->paths_mode == MFT_PATHS_AUTO && c->active >= MFT_CONTACT_TABLE_CONTACTS);
-    if (!wanted || c->active == 0) return MFT_OK;
+    if (c->paths_mode == MFT_PATHS_DIRECT || c->active == 0) return MFT_OK;
+    if (c->paths_mode == MFT_PATHS_AUTO && c->active < MFT_CONTACT_TABLE_CONTACTS) return MFT_OK;
     double r_lo = INFINITY, r_hi = 0.0, d_lo = INFINITY, d_hi = -INFINITY;
     for (size_t i = 0; i < c->active; ++i) {
         const double d_bar = (c->loading.delta_max_m - c->gap_m[i]) / c->delta0_m[i];
@@ -1088,10 +1089,15 @@ static mft_status prepare_table(mft_contact *c, mft_error *err) {
     /* K ∝ R^(−1/3); ā_s increases with δ̄_s (the same function as a_max_bar) */
     const double K_lo = mft_muller_K(&c->material, r_hi, c->beta);
     const double K_hi = mft_muller_K(&c->material, r_lo, c->beta);
+    const double a_lo = mft_jkr_a_bar_from_delta_bar(d_lo), a_hi = mft_jkr_a_bar_from_delta_bar(d_hi);
+    /* auto: only where the table's integrations (at 1/100 of the tolerance, ~1.8 times the
+     * steps) are a small part of the ones it replaces */
+    if (c->paths_mode == MFT_PATHS_AUTO &&
+        (double)mft__path_table_paths(K_lo, K_hi, a_lo, a_hi) * TABLE_COST_SHARE > (double)c->active)
+        return MFT_OK;
     const char *why = "";
     c->table = mft__path_table_build(c->material.gent_schultz_n, K_lo, K_hi,
-                                     mft_jkr_a_bar_from_delta_bar(d_lo),
-                                     mft_jkr_a_bar_from_delta_bar(d_hi), c->tol, c->solvers,
+                                     a_lo, a_hi, c->tol, c->solvers,
                                      c->threads, &c->table_info, &why);
     MFT__RETURN_IF(c->table == NULL && c->paths_mode == MFT_PATHS_TABULATED, err, MFT_ERR_RANGE,
                    "contact: the Muller paths cannot be tabulated: %s", why);

@@ -92,8 +92,6 @@ double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
 
 /* True where paths are integrated by the implicit stepper (the quasi-elastic limit of large K). */
 int mft__muller_is_stiff(double n, double K);
-/* q = dā/dδ̄ of the law at (ā, δ̄) (phase D's rate; 0 where the crack tip is compressive). */
-double mft__muller_rate(const mft__muller_law *law, double a_bar, double delta_bar);
 /* δ̄ where the path's ā equals a_bar in [0, ā_start] (NaN outside): the dense output δ̄(ā) on
  * phase A intervals, a bisection of ā(δ̄) on phase D ones. */
 double mft__path_view_delta_bar_at_a(const mft__path_view *path, double a_bar,
@@ -132,9 +130,14 @@ mft__path_table *mft__path_table_build(double n, double K_lo, double K_hi, doubl
                                        int threads, mft__path_table_info *info,
                                        const char **why);
 void mft__path_table_free(mft__path_table *table);
+/* The paths a table for these ranges integrates when its first checks pass (to weigh it
+ * against the integrations it would replace). */
+size_t mft__path_table_paths(double K_lo, double K_hi, double a_lo, double a_hi);
 /* Contact path for K and an equilibrium start (ā_s, δ̄_s) into path, as
  * mft__muller_path_solve_until would give it (stopped at the first node below stop_bar):
- * MFT_ERR_RANGE outside the table's ranges. steps in the summary is 0. */
+ * MFT_ERR_RANGE outside the table's ranges or for a start off the equilibrium. steps in the
+ * summary is 0. The path then serves its nodes, summary and dense output (mft__path_view); its
+ * solver's own arrays (node derivatives, pull-off search) are not filled. */
 mft_status mft__path_table_path(const mft__path_table *table, mft_muller_path *path, double K,
                                 double a_bar_start, double delta_bar_start, double stop_bar);
 

@@ -84,6 +84,9 @@ double mft_jkr_a_bar_from_delta_bar(double delta_bar) {
     return s * s;
 }
 
+/* Below this f' = 12s³ − 2 the table's start is not refined by Newton (see below). */
+#define TABLE_NEWTON_SLOPE 1e-8
+
 void mft__jkr_table_init(mft__jkr_table *table) {
     const double h = MFT__JKR_TABLE_T_MAX / MFT__JKR_TABLE_STEPS;
     /* at the fold δ̄ − δ̄_c = f''(s_c)(s − s_c)²/2, f'' = 36 s²: ds/dt = (2/f''(s_c))^(1/2) */
@@ -102,6 +105,7 @@ double mft__jkr_s_from_table(const mft__jkr_table *table, double delta_bar) {
     if (!(u >= 0.0)) return s_from_delta_bar(delta_bar); /* NaN below δ̄_c */
     const double x = sqrt(u) / h;
     if (!(x < MFT__JKR_TABLE_STEPS)) return s_from_delta_bar(delta_bar);
+    if (x == 0.0) return table->s[0];
     const int k = (int)x;
     const double r = x - k, r2 = r * r, r3 = r2 * r;
     double s = (2.0 * r3 - 3.0 * r2 + 1.0) * table->s[k] +
@@ -109,10 +113,12 @@ double mft__jkr_s_from_table(const mft__jkr_table *table, double delta_bar) {
                (r3 - r2) * h * table->ds_dt[k + 1];
     for (int it = 0; it < 2; ++it) {
         const double s2 = s * s, df = 12.0 * s2 * s - 2.0;
-        if (!(df > 0.0)) break; /* at the fold itself the table is exact */
+        /* within ~1e-9 of the fold f' is rounding (its double root): the table's own value,
+         * good to ~1e-11 there, is kept */
+        if (!(df > TABLE_NEWTON_SLOPE)) break;
         s -= (3.0 * s2 * s2 - 2.0 * s - delta_bar) / df;
     }
-    return s;
+    return s > FIXED_GRIP_S ? s : FIXED_GRIP_S;
 }
 
 double mft_jkr_a_bar_from_load_bar(double load_bar) {

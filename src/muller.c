@@ -991,10 +991,6 @@ double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
 
 /* ---- for tabulated paths (src/path_table.c) ------------------------------------------- */
 
-double mft__muller_rate(const mft__muller_law *law, double a_bar, double delta_bar) {
-    return rate_q_value(law, a_bar, delta_bar);
-}
-
 /* δ̄ where the path's ā is a_bar (ā is non-increasing along the nodes): the interpolant δ̄(ā)
  * on a phase A interval, and on a phase D interval the root of its ā(δ̄) by bisection. */
 double mft__path_view_delta_bar_at_a(const mft__path_view *path, double a_bar,
@@ -1021,6 +1017,7 @@ double mft__path_view_delta_bar_at_a(const mft__path_view *path, double a_bar,
     double d_lo = path->d[k + 1], d_hi = path->d[k]; /* ā(d_lo) <= ā <= ā(d_hi) */
     for (int it = 0; it < 200 && d_hi - d_lo > 1e-16 * (1.0 + fabs(d_hi)); ++it) {
         const double mid = 0.5 * (d_lo + d_hi);
+        if (mid == d_lo || mid == d_hi) break; /* adjacent doubles */
         if (mft__path_view_a_bar_at(path, mid, cursor) >= a_bar)
             d_hi = mid;
         else
@@ -1039,6 +1036,7 @@ int mft__muller_path_exact_switch(const mft_muller_path *path, double *a_bar,
     double d_lo = path->d[sw], d_hi = path->d[sw - 1]; /* q >= 1 at d_lo, q < 1 at d_hi */
     for (int it = 0; it < 200 && d_hi - d_lo > 1e-16 * (1.0 + fabs(d_hi)); ++it) {
         const double mid = 0.5 * (d_lo + d_hi);
+        if (mid == d_lo || mid == d_hi) break; /* adjacent doubles */
         const double a = mft__path_view_a_bar_at(&v, mid, &cursor);
         if (rate_q_value(&path->params, a, mid) >= Q_SWITCH)
             d_lo = mid;

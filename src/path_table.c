@@ -27,9 +27,10 @@
 #include "internal.h"
 #include "mft/jkr.h"
 
-/* Panel widths and Chebyshev degrees: with n = 0.25 and K from 0.1 to 10, a panel 0.1 wide in s
- * at degree 8 and ±1.6 % in K at degree 3 interpolated the grid values to 1e-11 (measured
- * before this code, against paths at tolerance 1e-13). */
+/* Panel widths and Chebyshev degrees: with n = 0.25 and K from 0.1 to 10, panels 0.075–0.1 wide
+ * in s at degree 8 and ±1.6 % in K at degree 3 interpolated the grid values to 1e-11 (measured
+ * before this code, against paths at tolerance 1e-13); the checks guard the wider ln K panels
+ * (±2 %) and every other law. */
 #define S_PANEL_WIDTH 0.08
 #define S_DEGREE 8
 #define LNK_PANEL_WIDTH 0.04
@@ -46,6 +47,8 @@
 #define WORK_CHECK_FACTOR 1e2
 #define MAX_REFINEMENTS 2
 #define FIELDS_BEFORE_GRID 4 /* δ̄_sw, ā_sw, δ̄_d, work */
+#define GRID_GAP 1e-6           /* no grid point nearer than this to the switch, in u or v */
+#define START_SLACK 1e-9        /* |δ̄_s − δ̄_eq(ā_s)| of an equilibrium start, relative */
 
 typedef struct {
     size_t nu, nv;
@@ -138,12 +141,15 @@ static int make_grid(const mft__path_table *t, panel *p, mft_muller_path *path, 
     p->v = malloc(count * sizeof(double));
     if (p->u == NULL || p->v == NULL) return 0;
     p->nu = p->nv = 0;
+    /* not a sticking node at the start, nor nodes so close to the switch (the solver's switch
+     * node lands anywhere in its step) that an interpolation error could cross it */
     for (size_t k = 1; k + 1 < count; ++k) {
         if (nd[k] > d_sw) {
             const double u = (nd[k] - d_sw) / (d - d_sw);
-            if (u < 1.0 - 1e-12) p->u[p->nu++] = u; /* not a sticking node at the start */
+            if (u < 1.0 - 1e-12 && u > GRID_GAP) p->u[p->nu++] = u;
         } else if (na[k] < a_sw) {
-            p->v[p->nv++] = na[k] / a_sw;
+            const double v = na[k] / a_sw;
+            if (v < 1.0 - GRID_GAP) p->v[p->nv++] = v;
         }
     }
     return p->nu > 0 && p->nv > 0;
@@ -203,6 +209,10 @@ static double field_at(const mft__path_table *t, const panel *p, size_t f, const
 mft_status mft__path_table_path(const mft__path_table *t, mft_muller_path *path, double K,
                                 double a_bar_start, double delta_bar_start, double stop_bar) {
     double w[(S_DEGREE + 1) * (K_DEGREE + 1)];
+    /* tabulated from equilibrium starts: a start that would first stick is not one of them */
+    if (!(fabs(delta_bar_start - mft_jkr_equilibrium_delta_bar(a_bar_start)) <=
+          START_SLACK * (1.0 + fabs(delta_bar_start))))
+        return MFT_ERR_RANGE;
     const panel *p = weights_at(t, sqrt(a_bar_start), log(K), w);
     if (p == NULL) return MFT_ERR_RANGE;
     const size_t count = p->nu + p->nv + 3, sw = p->nu + 1;
@@ -262,11 +272,10 @@ static int check_at(const mft__path_table *t, const panel *p, mft_muller_path *d
          mft__path_table_path(t, synthesised, K, a, d, -INFINITY) == MFT_OK;
     if (ok) {
         for (size_t f = 0; f < nf; ++f) {
-            const double e = fabs(field_at(t, p, f, w) - exact[f]);
-            if (f == 3)
-                err[2] = fmax(err[2], e / fabs(exact[f]));
-            else
-                err[0] = fmax(err[0], e);
+            double e = fabs(field_at(t, p, f, w) - exact[f]);
+            if (f == 3) e /= fabs(exact[f]);
+            if (!isfinite(e)) e = INFINITY; /* fmax would drop a NaN */
+            err[f == 3 ? 2 : 0] = fmax(err[f == 3 ? 2 : 0], e);
         }
         mft__path_view vd, vs;
         mft__muller_path_view(direct, &vd);
@@ -282,17 +291,21 @@ static int check_at(const mft__path_table *t, const panel *p, mft_muller_path *d
                 err[1] = fmax(err[1], fabs(mft__path_view_delta_bar_at_a(&vs, x, &csa) -
                                            mft__path_view_delta_bar_at_a(&vd, x, &cda)));
             }
+            if (!isfinite(err[1])) err[1] = INFINITY;
         }
     }
     free(exact);
     return ok;
 }
 
-/* One attempt at panel widths hs, hk: NULL if a path fails or a check misses. */
+/* One attempt at panel widths hs, hk: NULL if a path fails or runs out of memory (*missed 0)
+ * or a check misses (*missed 1). */
 static mft__path_table *build_once(double n, double lk_lo, double lk_hi, double s_lo,
                                    double s_hi, double tol, double hs, double hk,
                                    mft_muller_path **solvers, int threads,
-                                   mft__path_table_info *info) {
+                                   mft__path_table_info *info, int *missed) {
+    memset(info, 0, sizeof *info);
+    *missed = 0;
     mft__path_table *t = calloc(1, sizeof *t);
     if (t == NULL) return NULL;
     t->n = n;
@@ -377,10 +390,20 @@ static mft__path_table *build_once(double n, double lk_lo, double lk_hi, double 
                                    errors[2]};
     if (failed || errors[0] > NODE_CHECK_FACTOR * tol || errors[1] > DENSE_CHECK_FACTOR * tol ||
         errors[2] > WORK_CHECK_FACTOR * tol) {
+        *missed = !failed;
         mft__path_table_free(t);
         return NULL;
     }
     return t;
+}
+
+size_t mft__path_table_paths(double K_lo, double K_hi, double a_lo, double a_hi) {
+    const double ds = sqrt(a_hi) - sqrt(a_lo), dk = log(K_hi / K_lo);
+    const double ns = ds < POINT_RANGE ? 1.0 : ceil(ds / S_PANEL_WIDTH);
+    const double nk = dk < POINT_RANGE ? 1.0 : ceil(dk / LNK_PANEL_WIDTH);
+    const double refs = (ds < POINT_RANGE ? 1.0 : S_DEGREE + 1.0) * (dk < POINT_RANGE ? 1.0 : K_DEGREE + 1.0);
+    const double paths = ns * nk * (refs + 3.0); /* the grid's path and two checks a panel */
+    return isfinite(paths) && paths < 1e15 ? (size_t)paths : (size_t)1e15;
 }
 
 mft__path_table *mft__path_table_build(double n, double K_lo, double K_hi, double a_lo,
@@ -390,7 +413,9 @@ mft__path_table *mft__path_table_build(double n, double K_lo, double K_hi, doubl
     memset(info, 0, sizeof *info);
     if (tol == 0.0) tol = MFT_MULLER_DEFAULT_TOLERANCE;
     *why = "the tolerance is below 1e-12 (its reference paths would need less than 1e-14)";
-    if (tol < 1e-12) return NULL;
+    if (!(tol >= 1e-12)) return NULL;
+    *why = "the tolerance is above 1e-3 or n is outside (0, 1]";
+    if (!(tol <= 1e-3) || !(n > 0.0 && n <= 1.0)) return NULL;
     *why = "the law is stiff (the quasi-elastic limit has its own integrator)";
     if (mft__muller_is_stiff(n, K_hi)) return NULL;
     *why = "the ranges of K or of the starts are not finite and positive";
@@ -401,13 +426,19 @@ mft__path_table *mft__path_table_build(double n, double K_lo, double K_hi, doubl
     size_t paths = 0, checks = 0;
     for (int refine = 0; refine <= MAX_REFINEMENTS; ++refine) {
         const double scale = ldexp(1.0, -refine);
-        mft__path_table *t = build_once(n, lk_lo, lk_hi, s_lo, s_hi, tol, S_PANEL_WIDTH * scale,
-                                        LNK_PANEL_WIDTH * scale, solvers, threads, info);
+        int missed = 0;
+        mft__path_table *t =
+            build_once(n, lk_lo, lk_hi, s_lo, s_hi, tol, S_PANEL_WIDTH * scale,
+                       LNK_PANEL_WIDTH * scale, solvers, threads, info, &missed);
         paths += info->reference_paths;
         checks += info->checked_paths;
         info->reference_paths = paths;
         info->checked_paths = checks;
         if (t != NULL) return t;
+        if (!missed) {
+            *why = "a reference or check path could not be integrated, or memory ran out";
+            return NULL;
+        }
     }
     *why = "its check paths missed their direct integrations even with panels 4 times narrower";
     return NULL;

@@ -95,6 +95,9 @@ static void test_paper_law_against_direct(void **state) {
     mft__path_table *t = table_of(f, n, K_lo, K_hi, a_lo, a_hi, &info);
     assert_true(info.panels >= 8);
     assert_true(info.reference_paths >= 37 * info.panels);
+    /* built at the first widths: what the estimate that auto weighs says */
+    assert_int_equal(mft__path_table_paths(K_lo, K_hi, a_lo, a_hi),
+                     info.reference_paths + info.checked_paths);
     assert_true(info.max_node_error <= 1e-9 && info.max_dense_error <= 1e-8);
     double worst = 0.0;
     for (int k = 0; k < 24; ++k)
@@ -104,6 +107,10 @@ static void test_paper_law_against_direct(void **state) {
     worst = fmax(worst, compare_with_direct(f, t, n, K_lo, a_lo, 2e-9));
     worst = fmax(worst, compare_with_direct(f, t, n, K_hi, a_hi, 2e-9));
     assert_true(worst > 0.0); /* interpolated, not the direct path itself */
+    /* a start off the equilibrium (it would first stick): not tabulated */
+    assert_int_equal(mft__path_table_path(t, f->table_path, K_lo, 1.5,
+                                          mft_jkr_equilibrium_delta_bar(1.5) + 1e-3, -INFINITY),
+                     MFT_ERR_RANGE);
     /* outside the ranges: refused, not extrapolated */
     const double a = 2.3, d = mft_jkr_equilibrium_delta_bar(a);
     assert_int_equal(mft__path_table_path(t, f->table_path, K_lo, a, d, -INFINITY), MFT_ERR_RANGE);
