@@ -143,8 +143,8 @@ mft_status mft__path_table_path(const mft__path_table *table, mft_muller_path *p
 
 /* Stable-branch s = ā^(1/2) for δ̄ >= δ̄_c (ā = s², as mft_jkr_a_bar_from_delta_bar) without
  * iterating to convergence: a cubic Hermite table of s in t = (δ̄ − δ̄_c)^(1/2), where s is
- * analytic through the fold (s − s_c ∝ t), gives a start within ~1e-8, and two Newton steps
- * take it to rounding. No evaluation depends on the one before, so a run of them pipelines
+ * analytic through the fold (s − s_c ∝ t), gives a start within ~6e-12, and one Newton step
+ * takes it to rounding. No evaluation depends on the one before, so a run of them pipelines
  * (the curve sums: src/contact.c). Beyond the table (δ̄ > MFT__JKR_TABLE_T_MAX² + δ̄_c), the
  * cold inversion. */
 #define MFT__JKR_TABLE_STEPS 1280

@@ -111,13 +111,11 @@ double mft__jkr_s_from_table(const mft__jkr_table *table, double delta_bar) {
     double s = (2.0 * r3 - 3.0 * r2 + 1.0) * table->s[k] +
                (r3 - 2.0 * r2 + r) * h * table->ds_dt[k] + (3.0 * r2 - 2.0 * r3) * table->s[k + 1] +
                (r3 - r2) * h * table->ds_dt[k + 1];
-    for (int it = 0; it < 2; ++it) {
-        const double s2 = s * s, df = 12.0 * s2 * s - 2.0;
-        /* within ~1e-9 of the fold f' is rounding (its double root): the table's own value,
-         * good to ~1e-11 there, is kept */
-        if (!(df > TABLE_NEWTON_SLOPE)) break;
-        s -= (3.0 * s2 * s2 - 2.0 * s - delta_bar) / df;
-    }
+    /* the start is within ~6e-12 (measured over the table's range), so one Newton step
+     * (error ~ (f''/2f')·e²) is at rounding; within ~1e-9 of the fold f' is itself rounding
+     * (the double root) and the table's value is kept */
+    const double s2 = s * s, df = 12.0 * s2 * s - 2.0;
+    if (df > TABLE_NEWTON_SLOPE) s -= (3.0 * s2 * s2 - 2.0 * s - delta_bar) / df;
     return s > FIXED_GRIP_S ? s : FIXED_GRIP_S;
 }
 

@@ -72,7 +72,7 @@ static void test_inversions_round_trip(void **state) {
 }
 
 /* The table inversion that the curve sums use (a cubic Hermite start in t = (δ̄ − δ̄_c)^(1/2)
- * and two Newton steps), on 4·10^6 approaches from δ̄_c to 150 (past the table's end, where it
+ * and one Newton step), on 4·10^6 approaches from δ̄_c to 150 (past the table's end, where it
  * inverts cold), denser at the fold: the root of the cold inversion to rounding (to √ε at the
  * fold, where the root is double), on the equation to rounding; NaN below δ̄_c. */
 static void test_table_inversion(void **state) {
