@@ -908,14 +908,20 @@ static void test_tabulated_paths_against_direct(void **state) {
 static void assert_curves_close(mft_curve a, mft_curve b, double tol, int *differs) {
     assert_int_equal(a.count, b.count);
     double F = 0.0, A = 0.0, L = 0.0;
+    size_t moved = 0; /* rows at different approaches: the pull-off's only */
     for (size_t k = 0; k < b.count; ++k) {
         F = fmax(F, fabs(b.force_N[k]));
         A = fmax(A, b.area_m2[k]);
         L = fmax(L, b.contact_line_m[k]);
     }
     for (size_t k = 0; k < a.count; ++k) {
-        /* the same samples; the pull-off's row where each located it */
+        /* the same samples; the pull-off's row where each located it, and there (a release
+         * for an elastic pull-off, where the area's slope is infinite) nothing more to compare */
         support_assert_rel(a.delta_m[k], b.delta_m[k], 1e-6, "approach");
+        if (a.delta_m[k] != b.delta_m[k]) {
+            ++moved;
+            continue;
+        }
         assert_int_equal(a.contacts[k], b.contacts[k]);
         if (fabs(a.force_N[k] - b.force_N[k]) > tol * F ||
             fabs(a.area_m2[k] - b.area_m2[k]) > tol * A ||
@@ -924,6 +930,7 @@ static void assert_curves_close(mft_curve a, mft_curve b, double tol, int *diffe
                      a.delta_m[k], a.force_N[k], b.force_N[k], a.area_m2[k], b.area_m2[k]);
         *differs |= a.force_N[k] != b.force_N[k] || a.area_m2[k] != b.area_m2[k];
     }
+    assert_true(moved <= 1);
 }
 
 static void test_aggregated_sums_against_direct(void **state) {
