@@ -325,9 +325,13 @@ static void hermite7_coefficients(double h, double y0, double d1, double d2, dou
 }
 
 /* The septic and its slope d/dx at s = (x − x0)/h, from its coefficients. */
+/* Estrin's scheme: three dependent multiply-add levels instead of Horner's seven, so that the
+ * evaluations at consecutive curve samples overlap (the dense output's cost per sample). */
 static double septic_at(const double c[8], double s) {
-    return c[0] + s * (c[1] + s * (c[2] + s * (c[3] + s * (c[4] + s * (c[5] + s * (c[6] +
-                                                                            s * c[7]))))));
+    const double s2 = s * s, s4 = s2 * s2;
+    const double p01 = c[0] + s * c[1], p23 = c[2] + s * c[3];
+    const double p45 = c[4] + s * c[5], p67 = c[6] + s * c[7];
+    return (p01 + s2 * p23) + s4 * (p45 + s2 * p67);
 }
 
 static double septic_slope_at(const double c[8], double s, double h) {
