@@ -893,6 +893,20 @@ double mft__path_view_a_bar(const mft__path_view *path, double delta_bar) {
     return mft__path_view_a_bar_at(path, delta_bar, &cursor);
 }
 
+/* The last k < n − 1 with x[k] >= v in a non-increasing x[0 .. n) with x[0] >= v > x[n − 1]
+ * (bisection). */
+static size_t last_at_least(const double *x, size_t n, double v) {
+    size_t lo = 0, hi = n - 1;
+    while (hi - lo > 1) {
+        const size_t mid = lo + (hi - lo) / 2;
+        if (x[mid] >= v)
+            lo = mid;
+        else
+            hi = mid;
+    }
+    return lo;
+}
+
 /* Interval k with d[k] >= δ̄ > d[k+1] (δ̄ decreases along the nodes), from a hint: a caller
  * walking monotone samples finds it in a step or two instead of a bisection. */
 static size_t find_interval(const mft__path_view *path, double delta_bar, size_t hint) {
@@ -908,15 +922,7 @@ static size_t find_interval(const mft__path_view *path, double delta_bar, size_t
             ++k;
         }
     }
-    size_t lo = 0, hi = n - 1;
-    while (hi - lo > 1) {
-        const size_t mid = lo + (hi - lo) / 2;
-        if (path->d[mid] >= delta_bar)
-            lo = mid;
-        else
-            hi = mid;
-    }
-    return lo;
+    return last_at_least(path->d, n, delta_bar);
 }
 
 /* The cursor onto interval k, with the derivatives at both its nodes for the interval's phase;
@@ -1002,15 +1008,7 @@ double mft__path_view_delta_bar_at_a(const mft__path_view *path, double a_bar,
     const size_t n = path->count;
     if (n < 2 || !(a_bar >= 0.0) || a_bar > path->a[0]) return NAN;
     if (a_bar == 0.0) return path->d[n - 1];
-    size_t lo = 0, hi = n - 1; /* a[lo] >= ā > a[hi] */
-    while (hi - lo > 1) {
-        const size_t mid = lo + (hi - lo) / 2;
-        if (path->a[mid] >= a_bar)
-            lo = mid;
-        else
-            hi = mid;
-    }
-    const size_t k = lo;
+    const size_t k = last_at_least(path->a, n, a_bar); /* a[k] >= ā > a[k + 1] */
     if (path->base + k + 1 > path->switch_index) { /* phase A: δ̄(ā) itself */
         cursor_move(path, k, cursor);
         const double x0 = path->a[k + 1], x1 = path->a[k];
