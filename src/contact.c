@@ -476,16 +476,16 @@ static totals totals_at(const mft_contact *c, enum branch b, double delta_m, siz
 /* Totals at monotone samples xs[0 .. m): the sums of totals_at, organised for speed.
  *
  * Samples are cut into chunks of SAMPLE_CHUNK; for every pair (asperity block, sample chunk) the
- * block's contacts walk through the chunk in sample order, each evaluation starting from the
- * previous one (warm Newton start, path node cursor). Pairs run in parallel, each into its own
+ * block's contacts walk through the chunk in sample order (a Muller path's node cursor moving
+ * on from one sample to the next). Pairs run in parallel, each into its own
  * partials, so the result is the same for any number of threads.
  *
  * Aggregated sums: on a stretch of samples where a contact is in contact throughout and its
  * contribution is analytic well around it, the contribution is replaced by its interpolant at
  * PROXY_DEGREE + 1 Chebyshev–Lobatto points of the stretch. The contacts' values at those points
  * are added up, and the sum's interpolant gives the stretch's samples: PROXY_DEGREE + 1
- * evaluations a contact instead of one a sample. The stretches are the chunk and its halves
- * and quarters (a binary tree, PROXY_NODES of them, at least PROXY_MIN_SAMPLES samples each); a
+ * evaluations a contact instead of one a sample. The stretches are the chunk and its halves,
+ * quarters and eighths (a binary tree, PROXY_NODES of them, at least PROXY_MIN_SAMPLES samples each); a
  * contact takes the largest ones it qualifies for and is evaluated directly on the rest
  * (around its jump-in or release). It qualifies when
  *   - a priori, the nearest singularity of its contribution lies outside the Bernstein ellipse
@@ -573,8 +573,11 @@ static int outside_ellipse(double zr, double zi, double centre, double half) {
 #define JKR_BRANCH_IM (-0.8660254037844386 * MFT_JKR_D_FIXED_GRIP) /* √3/2 */
 
 /* Whether contact i's contribution on [x0, x1] (in contact throughout) is analytic well around
- * it: its singularities, in δ̄, outside the ellipse of parameter PROXY_RHO. */
-static int proxy_plausible(const mft_contact *c, enum branch b, size_t i, double x0, double x1) {
+ * it: its singularities, in δ̄, outside the ellipse of parameter PROXY_RHO. start_singular: a
+ * Muller path's start is one (q ∝ g^(1/n) with g from 0: a branch point unless 1/n is an
+ * integer, as the law's integer exponent says). */
+static int proxy_plausible(const mft_contact *c, enum branch b, size_t i, double x0, double x1,
+                           int start_singular) {
     const double centre = (0.5 * (x0 + x1) - c->gap_m[i]) / c->delta0_m[i];
     const double half = 0.5 * fabs(x1 - x0) / c->delta0_m[i];
     if (b != BRANCH_VISCOELASTIC)
@@ -582,7 +585,7 @@ static int proxy_plausible(const mft_contact *c, enum branch b, size_t i, double
                outside_ellipse(JKR_BRANCH_RE, JKR_BRANCH_IM, centre, half);
     const double detach = (c->release_m[i] - c->gap_m[i]) / c->delta0_m[i];
     if (!outside_ellipse(detach, 0.0, centre, half)) return 0;
-    if (c->material.gent_schultz_n * floor(1.0 / c->material.gent_schultz_n + 0.5) != 1.0) {
+    if (start_singular) {
         const double start = (c->loading.delta_max_m - c->gap_m[i]) / c->delta0_m[i];
         if (!outside_ellipse(start, 0.0, centre, half)) return 0;
     }
@@ -617,9 +620,17 @@ typedef struct {
     totals *acc;        /* the chunk's direct sums */
     proxy_sum *proxies; /* [PROXY_NODES] */
     double tail_tol;
+    int start_singular; /* see proxy_plausible */
     double cos_k[PROXY_DEGREE + 1];
+    double bary_w[PROXY_DEGREE + 1]; /* (−1)^k, halved at the ends: Lobatto points' weights */
     double last_w[PROXY_DEGREE + 1], before_w[PROXY_DEGREE + 1]; /* see tail_small */
 } chunk_walk;
+
+/* The Lobatto points of [x0, x1] in the order from x0 to x1, the ends exactly. */
+static void lobatto_points(const chunk_walk *cw, double x0, double x1, double *pts) {
+    for (int k = 0; k < PROXY_DEGREE; ++k) pts[k] = x0 + (x1 - x0) * 0.5 * (1.0 - cw->cos_k[k]);
+    pts[PROXY_DEGREE] = x1;
+}
 
 /* Contact i on samples [ja, jb) of the chunk, tree node `node` (−1: below the tree). */
 static void cover(chunk_walk *cw, size_t i, walker *w, size_t ja, size_t jb, int node) {
@@ -627,14 +638,12 @@ static void cover(chunk_walk *cw, size_t i, walker *w, size_t ja, size_t jb, int
     const double x0 = cw->xs[ja], x1 = cw->xs[jb - 1];
     if (!in_contact(c, cw->b, i, fmax(x0, x1))) return; /* out of contact throughout */
     if (node >= 0) {
-        if (in_contact(c, cw->b, i, fmin(x0, x1)) && proxy_plausible(c, cw->b, i, x0, x1)) {
+        if (in_contact(c, cw->b, i, fmin(x0, x1)) &&
+            proxy_plausible(c, cw->b, i, x0, x1, cw->start_singular)) {
             double pts[PROXY_DEGREE + 1];
             totals v[PROXY_DEGREE + 1];
-            for (int k = 0; k <= PROXY_DEGREE; ++k) {
-                pts[k] = x0 + (x1 - x0) * 0.5 * (1.0 - cw->cos_k[k]);
-                v[k] = (totals){0.0, 0.0, 0.0, 0};
-            }
-            pts[PROXY_DEGREE] = x1;
+            lobatto_points(cw, x0, x1, pts);
+            for (int k = 0; k <= PROXY_DEGREE; ++k) v[k] = (totals){0.0, 0.0, 0.0, 0};
             walk_contact(c, cw->b, i, w, pts, PROXY_DEGREE + 1, v);
             if (v[0].N == 1 && v[PROXY_DEGREE].N == 1 &&
                 tail_small(v, cw->last_w, cw->before_w, cw->tail_tol)) {
@@ -670,20 +679,19 @@ static void add_proxies(const chunk_walk *cw, size_t ja, size_t jb, int node) {
     }
     const proxy_sum *ps = &cw->proxies[node];
     if (ps->contacts == 0) return;
-    const double x0 = cw->xs[ja], x1 = cw->xs[jb - 1];
+    double pts[PROXY_DEGREE + 1];
+    lobatto_points(cw, cw->xs[ja], cw->xs[jb - 1], pts);
     for (size_t j = ja; j < jb; ++j) {
         totals *t = &cw->acc[j - cw->j0];
         const double x = cw->xs[j];
         double num[3] = {0.0, 0.0, 0.0}, den = 0.0;
         int exact = -1;
-        for (int k = 0; k <= PROXY_DEGREE && exact < 0; ++k) {
-            const double pk = k == PROXY_DEGREE ? x1 : x0 + (x1 - x0) * 0.5 * (1.0 - cw->cos_k[k]);
-            if (x == pk) {
+        for (int k = 0; k <= PROXY_DEGREE; ++k) {
+            if (x == pts[k]) {
                 exact = k;
                 break;
             }
-            double wk = (k & 1 ? -1.0 : 1.0) / (x - pk);
-            if (k == 0 || k == PROXY_DEGREE) wk *= 0.5;
+            const double wk = cw->bary_w[k] / (x - pts[k]);
             num[0] += wk * ps->at[k].F;
             num[1] += wk * ps->at[k].A;
             num[2] += wk * ps->at[k].L;
@@ -722,10 +730,13 @@ static void sample_partials(const mft_contact *c, enum branch b, const double *x
             b == BRANCH_VISCOELASTIC
                 ? fmax(PROXY_TOL, PROXY_PATH_FACTOR * (c->tol > 0.0 ? c->tol : MFT_MULLER_DEFAULT_TOLERANCE))
                 : PROXY_TOL;
-        chunk_walk cw = {c, b, xs, j0, acc, proxies, tail_tol, {0}, {0}, {0}};
+        const int start_singular =
+            mft__muller_law_make(c->material.gent_schultz_n, 1.0, c->tol).int_exponent == 0;
+        chunk_walk cw = {c, b, xs, j0, acc, proxies, tail_tol, start_singular, {0}, {0}, {0}, {0}};
         for (int k = 0; k <= PROXY_DEGREE; ++k) {
             cw.cos_k[k] = cos(MFT__PI * k / PROXY_DEGREE);
             const double w = (k & 1 ? -1.0 : 1.0) * (k == 0 || k == PROXY_DEGREE ? 0.5 : 1.0);
+            cw.bary_w[k] = w;
             cw.last_w[k] = w / PROXY_DEGREE;
             cw.before_w[k] = 2.0 * w * cw.cos_k[k] / PROXY_DEGREE;
         }
