@@ -64,6 +64,61 @@ typedef struct {
     double *v[2];
 } node_store;
 
+/* A block's contacts as a tree of clusters, for the clustered sums (sample_partials): one work
+ * tree per thread, sized at create for a full block. */
+#define CLUSTER_QE 12 /* Chebyshev–Lobatto points in the event coordinate */
+#define CLUSTER_QR 9  /* ... in ln R */
+#define CLUSTER_V (CLUSTER_QE * CLUSTER_QR)
+#define CLUSTER_LEAF 128 /* contacts a leaf holds at most */
+
+typedef struct {
+    size_t lo, hi;   /* its contacts: keys[lo .. hi) */
+    int left, right; /* its children; −1: a leaf */
+    int weights;     /* how many of w are not zero */
+    double e_lo, e_hi;
+    double e[CLUSTER_QE]; /* the Lobatto points of [e_lo, e_hi] */
+    double w[CLUSTER_V];  /* W_jk at [j·CLUSTER_QR + k] */
+} cluster_node;
+
+/* Asperities sorted by a value (their gaps at create, their events in a cluster tree). */
+typedef struct {
+    double value;
+    size_t index;
+} sort_key;
+
+static int compare_key(const void *pa, const void *pb) {
+    const sort_key *a = pa, *b = pb;
+    if (a->value < b->value) return -1;
+    if (a->value > b->value) return 1;
+    return (a->index > b->index) - (a->index < b->index); /* stable: same order everywhere */
+}
+
+typedef struct cluster_tree {
+    sort_key *keys;      /* the block's contacts by event (the gap on loading, the release on
+                          * elastic unloading) */
+    cluster_node *nodes; /* nodes[0]: the root */
+    int count, capacity;
+    double delta0_m[CLUSTER_QR], a0_m[CLUSTER_QR], F0_N[CLUSTER_QR]; /* at the t_k */
+    double delta0_lo_m, delta0_hi_m;
+} cluster_tree;
+
+/* Nodes of the tree over n contacts (halved until at most CLUSTER_LEAF). */
+static int cluster_nodes_for(size_t n) {
+    return n <= CLUSTER_LEAF ? 1 : 1 + cluster_nodes_for(n / 2) + cluster_nodes_for(n - n / 2);
+}
+
+static int cluster_tree_alloc(cluster_tree *ct, size_t block) {
+    ct->capacity = cluster_nodes_for(block);
+    ct->keys = malloc(block * sizeof *ct->keys);
+    ct->nodes = malloc((size_t)ct->capacity * sizeof *ct->nodes);
+    return ct->keys != NULL && ct->nodes != NULL;
+}
+
+static void cluster_tree_release(cluster_tree *ct) {
+    free(ct->keys);
+    free(ct->nodes);
+}
+
 struct mft_contact {
     mft_material material;
     double lens_radius_m;
@@ -119,6 +174,8 @@ struct mft_contact {
 
     curve_buffer load_curve, unload_curve;
     mft__jkr_table *jkr_table; /* the JKR branch for the curve samples */
+    struct cluster_tree *clusters; /* one per thread (clustered sums, sample_partials) */
+    unsigned char *clustered;      /* per own block: its samples are summed by clusters */
     double *sample_m;        /* work arrays: sample abscissae ... */
     totals *sample_totals;   /* ... and the totals there */
 };
@@ -143,18 +200,6 @@ static void curve_release(curve_buffer *c) {
     free(c->area_m2);
     free(c->contact_line_m);
     free(c->contacts);
-}
-
-typedef struct {
-    double gap;
-    size_t index;
-} gap_key;
-
-static int compare_gap(const void *pa, const void *pb) {
-    const gap_key *a = pa, *b = pb;
-    if (a->gap < b->gap) return -1;
-    if (a->gap > b->gap) return 1;
-    return (a->index > b->index) - (a->index < b->index); /* stable: same order everywhere */
 }
 
 void mft_contact_free(mft_contact *c) {
@@ -184,6 +229,9 @@ void mft_contact_free(mft_contact *c) {
     curve_release(&c->unload_curve);
     free(c->sample_m);
     free(c->jkr_table);
+    for (int t = 0; c->clusters && t < c->threads; ++t) cluster_tree_release(&c->clusters[t]);
+    free(c->clusters);
+    free(c->clustered);
     free(c->sample_totals);
     free(c->partials);
     free(c->reduced);
@@ -221,7 +269,7 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
         return NULL;
     }
     mft_contact *c = calloc(1, sizeof *c);
-    gap_key *keys = malloc(n * sizeof *keys);
+    sort_key *keys = malloc(n * sizeof *keys);
     if (c == NULL || keys == NULL) goto nomem;
     c->block_size = split != NULL && split->block_asperities > 0 ? split->block_asperities
                                                                   : MFT_CONTACT_BLOCK_ASPERITIES;
@@ -273,6 +321,11 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     c->sample_totals = malloc(samples * sizeof(totals));
     c->jkr_table = malloc(sizeof *c->jkr_table);
     if (c->jkr_table != NULL) mft__jkr_table_init(c->jkr_table);
+    c->clusters = calloc((size_t)c->threads, sizeof *c->clusters);
+    c->clustered = calloc(c->block_end - c->block_first + 1, 1);
+    int clusters_ok = c->clusters != NULL && c->clustered != NULL;
+    for (int t = 0; clusters_ok && t < c->threads; ++t)
+        clusters_ok = cluster_tree_alloc(&c->clusters[t], c->block_size);
     /* the widest block vector: 4 totals per sample (or zoom point), or one value per block */
     const size_t points = samples > PULL_OFF_ZOOM + 1 ? samples : PULL_OFF_ZOOM + 1;
     c->vector_width = 4 * points > c->blocks ? 4 * points : c->blocks;
@@ -284,7 +337,7 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     if (!c->gap_m || !c->radius_m || !c->a0_m || !c->delta0_m || !c->F0_N || !c->a_max_bar ||
         !c->release_m || !c->path_store || !c->path_offset || !c->path_count ||
         !c->path_switch || !c->path_base || !c->scalars || !c->path_work_bar || !c->path_steps || !solvers_ok || !c->sample_m ||
-        !c->sample_totals || !c->jkr_table || !c->partials || !c->reduced || !c->block_values ||
+        !c->sample_totals || !c->jkr_table || !clusters_ok || !c->partials || !c->reduced || !c->block_values ||
         !curve_alloc(&c->load_curve, curve_points + 1) ||
         !curve_alloc(&c->unload_curve, curve_points + 2 * releases + 2))
         goto nomem;
@@ -296,12 +349,12 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     for (size_t i = 1; i < n; ++i) h_max = fmax(h_max, h[i]);
     double g_min = INFINITY;
     for (size_t i = 0; i < n; ++i) {
-        keys[i].gap = (h_max - h[i]) + (x[i] * x[i] + y[i] * y[i]) / (2.0 * lens_radius_m);
+        keys[i].value = (h_max - h[i]) + (x[i] * x[i] + y[i] * y[i]) / (2.0 * lens_radius_m);
         keys[i].index = i;
-        g_min = fmin(g_min, keys[i].gap);
+        g_min = fmin(g_min, keys[i].value);
     }
-    for (size_t i = 0; i < n; ++i) keys[i].gap -= g_min;
-    qsort(keys, n, sizeof *keys, compare_gap);
+    for (size_t i = 0; i < n; ++i) keys[i].value -= g_min;
+    qsort(keys, n, sizeof *keys, compare_key);
     for (size_t k = 0; k < n; ++k) {
         const size_t i = keys[k].index;
         mft_jkr_scales s;
@@ -312,7 +365,7 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
             mft_contact_free(c);
             return NULL;
         }
-        c->gap_m[k] = keys[k].gap;
+        c->gap_m[k] = keys[k].value;
         c->radius_m[k] = R[i];
         c->a0_m[k] = s.a0_m;
         c->delta0_m[k] = s.delta0_m;
@@ -399,6 +452,14 @@ static void add_contact(const mft_contact *c, size_t i, double a_bar, double d_b
     t->N += 1;
 }
 
+/* ā on the JKR branch at δ̄ (>= δ̄_c), from the table: its one Newton step puts it at
+ * rounding (mft__jkr_s_from_table; test_jkr holds it to the closed inversion), at a few times
+ * less cost. */
+static double jkr_a_bar(const mft_contact *c, double d_bar) {
+    const double s = mft__jkr_s_from_table(c->jkr_table, d_bar);
+    return s * s;
+}
+
 /* Contact i's Muller law on the last viscoelastic unloading. */
 static mft__muller_law path_of_law(const mft_contact *c, size_t i) {
     const double K = mft_muller_K(&c->material, c->radius_m[i], c->beta);
@@ -421,7 +482,7 @@ static totals range_totals(const mft_contact *c, enum branch b, double delta_m, 
     case BRANCH_LOADING:
         for (size_t i = lo; i < hi && c->gap_m[i] <= delta_m; ++i) {
             const double d_bar = (delta_m - c->gap_m[i]) / c->delta0_m[i];
-            add_contact(c, i, mft_jkr_a_bar_from_delta_bar(d_bar), d_bar, &t);
+            add_contact(c, i, jkr_a_bar(c, d_bar), d_bar, &t);
         }
         break;
     case BRANCH_ELASTIC:
@@ -430,7 +491,7 @@ static totals range_totals(const mft_contact *c, enum branch b, double delta_m, 
             /* at the release point itself rounding may put δ̄ a hair below δ̄_c */
             const double d_bar =
                 fmax((delta_m - c->gap_m[i]) / c->delta0_m[i], MFT_JKR_D_FIXED_GRIP);
-            add_contact(c, i, mft_jkr_a_bar_from_delta_bar(d_bar), d_bar, &t);
+            add_contact(c, i, jkr_a_bar(c, d_bar), d_bar, &t);
         }
         break;
     case BRANCH_VISCOELASTIC:
@@ -543,8 +604,7 @@ static void walk_contact(const mft_contact *c, enum branch b, size_t i, walker *
         if (b == BRANCH_VISCOELASTIC) {
             a_bar = mft__path_view_a_bar_at(&w->v, d_bar, &w->cursor);
         } else {
-            const double s = mft__jkr_s_from_table(c->jkr_table, d_bar);
-            a_bar = s * s;
+            a_bar = jkr_a_bar(c, d_bar);
         }
         if (!(a_bar > 0.0)) continue;
         add_contact(c, i, a_bar, d_bar, &acc[j]);
@@ -558,19 +618,25 @@ static int in_contact(const mft_contact *c, enum branch b, size_t i, double x) {
                                  : x > c->release_m[i];
 }
 
-/* Whether the point (zr, zi) of the δ̄ plane lies outside the Bernstein ellipse of parameter
- * PROXY_RHO around [centre − half, centre + half]: that ellipse has its foci at the ends and
- * the sum of the distances to them (ρ + 1/ρ)·half. */
-static int outside_ellipse(double zr, double zi, double centre, double half) {
+/* Whether the point (zr, zi) lies outside the Bernstein ellipse of parameter rho around
+ * [centre − half, centre + half]: that ellipse has its foci at the ends and the sum of the
+ * distances to them (ρ + 1/ρ)·half. */
+static int outside_ellipse(double zr, double zi, double centre, double half, double rho) {
     const double u = zr - (centre - half), v = zr - (centre + half);
     const double a = sqrt(u * u + zi * zi), b = sqrt(v * v + zi * zi);
-    return a + b >= (PROXY_RHO + 1.0 / PROXY_RHO) * half;
+    return a + b >= (rho + 1.0 / rho) * half;
 }
 
 /* The JKR branch's branch points other than δ̄_c: δ̄_c e^(±2πi/3) (one of the conjugate pair
  * is enough, the ellipse being symmetric). */
 #define JKR_BRANCH_RE (-0.5 * MFT_JKR_D_FIXED_GRIP)
 #define JKR_BRANCH_IM (-0.8660254037844386 * MFT_JKR_D_FIXED_GRIP) /* √3/2 */
+
+/* Whether the JKR branch is analytic well around [centre − half, centre + half] in δ̄. */
+static int jkr_plausible(double centre, double half) {
+    return outside_ellipse(MFT_JKR_D_FIXED_GRIP, 0.0, centre, half, PROXY_RHO) &&
+           outside_ellipse(JKR_BRANCH_RE, JKR_BRANCH_IM, centre, half, PROXY_RHO);
+}
 
 /* Whether contact i's contribution on [x0, x1] (in contact throughout) is analytic well around
  * it: its singularities, in δ̄, outside the ellipse of parameter PROXY_RHO. start_singular: a
@@ -580,14 +646,12 @@ static int proxy_plausible(const mft_contact *c, enum branch b, size_t i, double
                            int start_singular) {
     const double centre = (0.5 * (x0 + x1) - c->gap_m[i]) / c->delta0_m[i];
     const double half = 0.5 * fabs(x1 - x0) / c->delta0_m[i];
-    if (b != BRANCH_VISCOELASTIC)
-        return outside_ellipse(MFT_JKR_D_FIXED_GRIP, 0.0, centre, half) &&
-               outside_ellipse(JKR_BRANCH_RE, JKR_BRANCH_IM, centre, half);
+    if (b != BRANCH_VISCOELASTIC) return jkr_plausible(centre, half);
     const double detach = (c->release_m[i] - c->gap_m[i]) / c->delta0_m[i];
-    if (!outside_ellipse(detach, 0.0, centre, half)) return 0;
+    if (!outside_ellipse(detach, 0.0, centre, half, PROXY_RHO)) return 0;
     if (start_singular) {
         const double start = (c->loading.delta_max_m - c->gap_m[i]) / c->delta0_m[i];
-        if (!outside_ellipse(start, 0.0, centre, half)) return 0;
+        if (!outside_ellipse(start, 0.0, centre, half, PROXY_RHO)) return 0;
     }
     return 1;
 }
@@ -626,46 +690,340 @@ typedef struct {
     double last_w[PROXY_DEGREE + 1], before_w[PROXY_DEGREE + 1]; /* see tail_small */
 } chunk_walk;
 
-/* The Lobatto points of [x0, x1] in the order from x0 to x1, the ends exactly. */
-static void lobatto_points(const chunk_walk *cw, double x0, double x1, double *pts) {
-    for (int k = 0; k < PROXY_DEGREE; ++k) pts[k] = x0 + (x1 - x0) * 0.5 * (1.0 - cw->cos_k[k]);
-    pts[PROXY_DEGREE] = x1;
+/* The q Lobatto points of [x0, x1] in the order from x0 to x1, the ends exactly;
+ * cos_k[k] = cos(πk/(q − 1)). */
+static void lobatto_on(double x0, double x1, int q, const double *cos_k, double *pts) {
+    for (int k = 0; k + 1 < q; ++k) pts[k] = x0 + (x1 - x0) * 0.5 * (1.0 - cos_k[k]);
+    pts[q - 1] = x1;
 }
 
-/* Contact i on samples [ja, jb) of the chunk, tree node `node` (−1: below the tree). */
-static void cover(chunk_walk *cw, size_t i, walker *w, size_t ja, size_t jb, int node) {
-    const mft_contact *c = cw->c;
-    const double x0 = cw->xs[ja], x1 = cw->xs[jb - 1];
-    if (!in_contact(c, cw->b, i, fmax(x0, x1))) return; /* out of contact throughout */
-    if (node >= 0) {
-        if (in_contact(c, cw->b, i, fmin(x0, x1)) &&
-            proxy_plausible(c, cw->b, i, x0, x1, cw->start_singular)) {
-            double pts[PROXY_DEGREE + 1];
-            totals v[PROXY_DEGREE + 1];
-            lobatto_points(cw, x0, x1, pts);
-            for (int k = 0; k <= PROXY_DEGREE; ++k) v[k] = (totals){0.0, 0.0, 0.0, 0};
-            walk_contact(c, cw->b, i, w, pts, PROXY_DEGREE + 1, v);
-            if (v[0].N == 1 && v[PROXY_DEGREE].N == 1 &&
-                tail_small(v, cw->last_w, cw->before_w, cw->tail_tol)) {
-                proxy_sum *ps = &cw->proxies[node];
-                for (int k = 0; k <= PROXY_DEGREE; ++k) {
-                    ps->at[k].F += v[k].F;
-                    ps->at[k].A += v[k].A;
-                    ps->at[k].L += v[k].L;
-                }
-                ps->contacts += 1;
-                return;
+static void lobatto_points(const chunk_walk *cw, double x0, double x1, double *pts) {
+    lobatto_on(x0, x1, PROXY_DEGREE + 1, cw->cos_k, pts);
+}
+
+static void lobatto_cosines(int q, double *cos_k) {
+    for (int k = 0; k < q; ++k) cos_k[k] = cos(MFT__PI * k / (q - 1));
+}
+
+/* The Lagrange basis of the q Lobatto points p at x, into l[0 .. q) (barycentric form, weights
+ * (−1)^j halved at the ends; at a point, that point's basis function). */
+static void lobatto_basis(const double *p, int q, double x, double *l) {
+    double den = 0.0;
+    for (int j = 0; j < q; ++j) {
+        if (x == p[j]) {
+            for (int k = 0; k < q; ++k) l[k] = k == j ? 1.0 : 0.0;
+            return;
+        }
+        l[j] = (j & 1 ? -1.0 : 1.0) * (j == 0 || j == q - 1 ? 0.5 : 1.0) / (x - p[j]);
+        den += l[j];
+    }
+    for (int j = 0; j < q; ++j) l[j] /= den;
+}
+
+/* Clustered sums on the JKR branches (loading, elastic unloading).
+ *
+ * A contact's contribution at approach x is f(x; e, t): e its event (the gap on loading, the
+ * release on elastic unloading; it is in contact for x >= e), t = ln R. Contacts with events in
+ * [e_lo, e_hi], all in contact at x, sum to Σ_i f(x; e_i, t_i) ≈ Σ_jk W_jk f(x; e_j, t_k): the
+ * tensor interpolant of f on CLUSTER_QE × CLUSTER_QR Chebyshev–Lobatto points (e_j of
+ * [e_lo, e_hi], t_k of the block's range of ln R), W_jk = Σ_i ℓ_j(e_i) ℓ_k(t_i). Its error is
+ * that of interpolating f in each variable with the other one real (‖f − I_e I_t f‖ ≤
+ * ‖f − I_e f‖ + Λ_e ‖f − I_t f‖, Λ_e < 3 the Lebesgue constant), and
+ *   - in e, the singularities lie outside the Bernstein ellipse of parameter CLUSTER_RHO_E
+ *     around [e_lo, e_hi] (cluster_separated): on loading, δ̄ = (x − e)/δ0 at the three branch
+ *     points; on elastic unloading, e = x (the release itself) and the other two;
+ *   - in t, δ0 ∝ R^(1/3) turns δ̄ by −Im t/3: the branch points, at arguments ±π/6 (elastic,
+ *     from the release) and ±π/3, π (loading), are no nearer than |Im t| = π/2
+ *     (CLUSTER_T_SINGULAR); a block is clustered only when its range of t leaves the ellipse of
+ *     parameter CLUSTER_RHO_R inside that strip.
+ * The error is then about ρ^−(Q−1): 16^−11 ≈ 6e-14 in e, 40^−8 ≈ 2e-13 in t at worst (the
+ * benchmark's radii, 100–110 µm, give 66^−8 ≈ 3e-15), as accurate as the proxies (PROXY_TOL).
+ *
+ * The clusters are the nodes of a binary tree over the block's contacts sorted by event, halved
+ * down to leaves of at most CLUSTER_LEAF. A leaf's weights are its contacts'; a parent's are its
+ * children's interpolated onto its points, which is exact for the polynomials of degree
+ * < CLUSTER_QE the weights integrate, so the same weights. At a sample a node gives its
+ * weighted sum when it is in contact throughout, separated, and has fewer weights than
+ * contacts; a node partly in contact is split, and a leaf summed contact by contact
+ * (cluster_at). Stretches of samples far from the block take the root's weighted sum at the
+ * Lobatto points of the stretch, tested like a proxied contact (cover).
+ *
+ * A block is clustered when its contacts are dense on the scale of the samples (cluster_worth):
+ * beyond about a million contacts under 1000 samples. */
+#define CLUSTER_RHO_E 16.0
+#define CLUSTER_RHO_R 40.0
+#define CLUSTER_T_SINGULAR (0.5 * MFT__PI)
+/* cluster_worth's estimate: the samples within CLUSTER_REACH block widths above the block's
+ * events need the tree (about CLUSTER_NODES_AT nodes each); a contact summed alone costs about
+ * CONTACT_EVALUATIONS evaluations a curve (measured: 146 on loading, 270 elastic at 10^5). */
+#define CLUSTER_REACH 4.0
+#define CLUSTER_NODES_AT 6.0
+#define CONTACT_EVALUATIONS 150.0
+
+/* The events of asperities [lo, hi) on branch b, into keys, sorted. */
+static void cluster_keys(const mft_contact *c, enum branch b, size_t lo, size_t hi,
+                         sort_key *keys) {
+    for (size_t i = lo; i < hi; ++i)
+        keys[i - lo] = (sort_key){b == BRANCH_LOADING ? c->gap_m[i] : c->release_m[i], i};
+    if (b != BRANCH_LOADING) qsort(keys, hi - lo, sizeof *keys, compare_key);
+}
+
+/* Whether block [lo, hi) is worth clustering on branch b at samples xs[0 .. m); its range of
+ * radii into r_lo, r_hi. */
+static int cluster_worth(const mft_contact *c, enum branch b, size_t lo, size_t hi,
+                         const double *xs, size_t m, double *r_lo, double *r_hi) {
+    if (b == BRANCH_VISCOELASTIC || c->direct_samples || hi - lo < 2 * CLUSTER_LEAF) return 0;
+    double e_lo = INFINITY, e_hi = -INFINITY;
+    *r_lo = INFINITY;
+    *r_hi = 0.0;
+    for (size_t i = lo; i < hi; ++i) {
+        const double e = b == BRANCH_LOADING ? c->gap_m[i] : c->release_m[i];
+        e_lo = fmin(e_lo, e);
+        e_hi = fmax(e_hi, e);
+        *r_lo = fmin(*r_lo, c->radius_m[i]);
+        *r_hi = fmax(*r_hi, c->radius_m[i]);
+    }
+    /* ρ of the strip |Im t| < CLUSTER_T_SINGULAR for a half-width h: b/h + √((b/h)² + 1) */
+    const double half_t = 0.5 * log(*r_hi / *r_lo);
+    if (!(half_t * (CLUSTER_RHO_R - 1.0 / CLUSTER_RHO_R) <= 2.0 * CLUSTER_T_SINGULAR)) return 0;
+    const double reach = e_hi + CLUSTER_REACH * (e_hi - e_lo);
+    size_t near = 0;
+    for (size_t j = 0; j < m; ++j) near += xs[j] >= e_lo && xs[j] <= reach;
+    return (double)near * CLUSTER_NODES_AT * CLUSTER_V <
+           (double)(hi - lo) * CONTACT_EVALUATIONS;
+}
+
+/* Node `id` over keys[lo .. hi) and, below it, its subtree; its weights. */
+static void cluster_build(cluster_tree *ct, int id, size_t lo, size_t hi, const double *cos_e,
+                          const double *t_pts, const double *radius_m) {
+    cluster_node *nd = &ct->nodes[id];
+    nd->lo = lo;
+    nd->hi = hi;
+    nd->e_lo = ct->keys[lo].value;
+    nd->e_hi = ct->keys[hi - 1].value;
+    lobatto_on(nd->e_lo, nd->e_hi, CLUSTER_QE, cos_e, nd->e);
+    for (int v = 0; v < CLUSTER_V; ++v) nd->w[v] = 0.0;
+    double le[CLUSTER_QE], lt[CLUSTER_QR];
+    if (hi - lo <= CLUSTER_LEAF) {
+        nd->left = nd->right = -1;
+        for (size_t p = lo; p < hi; ++p) {
+            lobatto_basis(nd->e, CLUSTER_QE, ct->keys[p].value, le);
+            lobatto_basis(t_pts, CLUSTER_QR, log(radius_m[ct->keys[p].index]), lt);
+            for (int j = 0; j < CLUSTER_QE; ++j)
+                for (int k = 0; k < CLUSTER_QR; ++k) nd->w[j * CLUSTER_QR + k] += le[j] * lt[k];
+        }
+    } else {
+        const size_t mid = lo + (hi - lo) / 2;
+        nd->left = ct->count++;
+        cluster_build(ct, nd->left, lo, mid, cos_e, t_pts, radius_m);
+        nd->right = ct->count++;
+        cluster_build(ct, nd->right, mid, hi, cos_e, t_pts, radius_m);
+        for (int side = 0; side < 2; ++side) {
+            const cluster_node *ch = &ct->nodes[side ? nd->right : nd->left];
+            for (int q = 0; q < CLUSTER_QE; ++q) {
+                lobatto_basis(nd->e, CLUSTER_QE, ch->e[q], le);
+                for (int j = 0; j < CLUSTER_QE; ++j)
+                    for (int k = 0; k < CLUSTER_QR; ++k)
+                        nd->w[j * CLUSTER_QR + k] += le[j] * ch->w[q * CLUSTER_QR + k];
             }
+        }
+    }
+    nd->weights = 0;
+    for (int v = 0; v < CLUSTER_V; ++v) nd->weights += nd->w[v] != 0.0;
+}
+
+/* The tree of own block lb on branch b, whose radii span [r_lo, r_hi]. */
+static void cluster_prepare(const mft_contact *c, enum branch b, size_t lo, size_t hi,
+                            double r_lo, double r_hi, cluster_tree *ct) {
+    double cos_e[CLUSTER_QE], cos_r[CLUSTER_QR], t_pts[CLUSTER_QR];
+    lobatto_cosines(CLUSTER_QE, cos_e);
+    lobatto_cosines(CLUSTER_QR, cos_r);
+    lobatto_on(log(r_lo), log(r_hi), CLUSTER_QR, cos_r, t_pts);
+    ct->delta0_lo_m = INFINITY;
+    ct->delta0_hi_m = 0.0;
+    for (int k = 0; k < CLUSTER_QR; ++k) {
+        const double R = k == 0 ? r_lo : k + 1 == CLUSTER_QR ? r_hi : exp(t_pts[k]);
+        mft_jkr_scales sc;
+        /* R within the block's radii, each of which has scales (contact_create) */
+        (void)mft_jkr_scales_compute(R, c->material.reduced_modulus_Pa,
+                                     c->material.work_of_adhesion_J_m2, &sc);
+        ct->delta0_m[k] = sc.delta0_m;
+        ct->a0_m[k] = sc.a0_m;
+        ct->F0_N[k] = sc.F0_N;
+        ct->delta0_lo_m = fmin(ct->delta0_lo_m, sc.delta0_m);
+        ct->delta0_hi_m = fmax(ct->delta0_hi_m, sc.delta0_m);
+    }
+    cluster_keys(c, b, lo, hi, ct->keys);
+    ct->count = 1;
+    cluster_build(ct, 0, 0, hi - lo, cos_e, t_pts, c->radius_m);
+}
+
+/* Whether node nd, in contact throughout at x, is separated from x in the event coordinate
+ * (see above), for the extremes of the block's δ0. */
+static int cluster_separated(const cluster_tree *ct, enum branch b, const cluster_node *nd,
+                             double x) {
+    const double centre = 0.5 * (nd->e_lo + nd->e_hi), half = 0.5 * (nd->e_hi - nd->e_lo);
+    if (half == 0.0) return 1; /* one event: the weights are exact */
+    if (b == BRANCH_ELASTIC && !outside_ellipse(x, 0.0, centre, half, CLUSTER_RHO_E)) return 0;
+    for (int side = 0; side < 2; ++side) {
+        const double d0 = side ? ct->delta0_hi_m : ct->delta0_lo_m;
+        if (b == BRANCH_LOADING) {
+            if (!outside_ellipse(x - MFT_JKR_D_FIXED_GRIP * d0, 0.0, centre, half, CLUSTER_RHO_E) ||
+                !outside_ellipse(x - JKR_BRANCH_RE * d0, JKR_BRANCH_IM * d0, centre, half,
+                                 CLUSTER_RHO_E))
+                return 0;
+        } else if (!outside_ellipse(x - (JKR_BRANCH_RE - MFT_JKR_D_FIXED_GRIP) * d0,
+                                    JKR_BRANCH_IM * d0, centre, half, CLUSTER_RHO_E)) {
+            return 0;
+        }
+    }
+    return 1;
+}
+
+/* δ̄ of the virtual contact (e, t_k) at approach x. */
+static double cluster_delta_bar(const cluster_tree *ct, enum branch b, double e, int k,
+                                double x) {
+    const double d_bar = (x - e) / ct->delta0_m[k];
+    return b == BRANCH_LOADING ? d_bar : fmax(d_bar + MFT_JKR_D_FIXED_GRIP, MFT_JKR_D_FIXED_GRIP);
+}
+
+/* Node nd's weighted sum at x: load, area and contact line into v[0 .. 3). */
+static void cluster_values(const mft_contact *c, enum branch b, const cluster_tree *ct,
+                           const cluster_node *nd, double x, double *v) {
+    double F = 0.0, A = 0.0, L = 0.0;
+    for (int j = 0; j < CLUSTER_QE; ++j)
+        for (int k = 0; k < CLUSTER_QR; ++k) {
+            const double w = nd->w[j * CLUSTER_QR + k];
+            if (w == 0.0) continue;
+            const double d_bar = cluster_delta_bar(ct, b, nd->e[j], k, x);
+            const double a_bar = jkr_a_bar(c, d_bar), a_m = ct->a0_m[k] * a_bar;
+            F += w * ct->F0_N[k] * mft_jkr_load_bar(a_bar, d_bar);
+            A += w * a_m * a_m;
+            L += w * a_m;
+        }
+    v[0] = F;
+    v[1] = MFT__PI * A;
+    v[2] = 2.0 * MFT__PI * L;
+}
+
+/* Whether every weighted point of node nd is analytic well around [x0, x1] (jkr_plausible). */
+static int cluster_plausible(const cluster_tree *ct, enum branch b, const cluster_node *nd,
+                             double x0, double x1) {
+    const double mid = 0.5 * (x0 + x1), half = 0.5 * fabs(x1 - x0);
+    for (int j = 0; j < CLUSTER_QE; ++j)
+        for (int k = 0; k < CLUSTER_QR; ++k)
+            if (nd->w[j * CLUSTER_QR + k] != 0.0 &&
+                !jkr_plausible((mid - nd->e[j]) / ct->delta0_m[k] +
+                                   (b == BRANCH_LOADING ? 0.0 : MFT_JKR_D_FIXED_GRIP),
+                               half / ct->delta0_m[k]))
+                return 0;
+    return 1;
+}
+
+/* Node `id`'s contacts at approach x, added to t. */
+static void cluster_at(const mft_contact *c, enum branch b, const cluster_tree *ct, int id,
+                       double x, totals *t) {
+    const cluster_node *nd = &ct->nodes[id];
+    if (nd->e_lo > x) return; /* out of contact */
+    if (nd->e_hi <= x && (size_t)nd->weights < nd->hi - nd->lo &&
+        cluster_separated(ct, b, nd, x)) {
+        double v[3];
+        cluster_values(c, b, ct, nd, x, v);
+        t->F += v[0];
+        t->A += v[1];
+        t->L += v[2];
+        t->N += nd->hi - nd->lo;
+        return;
+    }
+    if (nd->left >= 0) {
+        cluster_at(c, b, ct, nd->left, x, t);
+        cluster_at(c, b, ct, nd->right, x, t);
+        return;
+    }
+    walker w = {{0}, {0}};
+    for (size_t p = nd->lo; p < nd->hi && ct->keys[p].value <= x; ++p)
+        walk_contact(c, b, ct->keys[p].index, &w, &x, 1, t);
+}
+
+/* What cover walks over the samples: contact i (with its walker) or, ct not NULL, a block's
+ * cluster tree. */
+typedef struct {
+    size_t i;
+    walker *w;
+    const cluster_tree *ct;
+} subject;
+
+static int subject_touches(const chunk_walk *cw, const subject *s, double x) {
+    return s->ct != NULL ? s->ct->nodes[0].e_lo <= x : in_contact(cw->c, cw->b, s->i, x);
+}
+
+/* Whether the subject's contribution on [x0, x1] may be proxied; then its values at the
+ * Lobatto points into v and its contacts into *contacts. */
+static int subject_proxy(const chunk_walk *cw, const subject *s, double x0, double x1,
+                         totals *v, size_t *contacts) {
+    const mft_contact *c = cw->c;
+    double pts[PROXY_DEGREE + 1];
+    if (s->ct != NULL) {
+        const cluster_node *root = &s->ct->nodes[0];
+        const double xn = fmin(x0, x1);
+        if (!(root->e_hi <= xn && cluster_separated(s->ct, cw->b, root, xn) &&
+              cluster_plausible(s->ct, cw->b, root, x0, x1)))
+            return 0;
+        lobatto_points(cw, x0, x1, pts);
+        for (int k = 0; k <= PROXY_DEGREE; ++k) {
+            double f[3];
+            cluster_values(c, cw->b, s->ct, root, pts[k], f);
+            v[k] = (totals){f[0], f[1], f[2], 0};
+        }
+        *contacts = root->hi - root->lo;
+        return tail_small(v, cw->last_w, cw->before_w, cw->tail_tol);
+    }
+    if (!(in_contact(c, cw->b, s->i, fmin(x0, x1)) &&
+          proxy_plausible(c, cw->b, s->i, x0, x1, cw->start_singular)))
+        return 0;
+    lobatto_points(cw, x0, x1, pts);
+    for (int k = 0; k <= PROXY_DEGREE; ++k) v[k] = (totals){0.0, 0.0, 0.0, 0};
+    walk_contact(c, cw->b, s->i, s->w, pts, PROXY_DEGREE + 1, v);
+    *contacts = 1;
+    return v[0].N == 1 && v[PROXY_DEGREE].N == 1 &&
+           tail_small(v, cw->last_w, cw->before_w, cw->tail_tol);
+}
+
+static void subject_direct(chunk_walk *cw, const subject *s, size_t ja, size_t jb) {
+    totals *acc = cw->acc + (ja - cw->j0);
+    if (s->ct == NULL) {
+        walk_contact(cw->c, cw->b, s->i, s->w, cw->xs + ja, jb - ja, acc);
+        return;
+    }
+    for (size_t j = ja; j < jb; ++j) cluster_at(cw->c, cw->b, s->ct, 0, cw->xs[j], &acc[j - ja]);
+}
+
+/* The subject on samples [ja, jb) of the chunk, tree node `node` (−1: below the tree). */
+static void cover(chunk_walk *cw, const subject *s, size_t ja, size_t jb, int node) {
+    const double x0 = cw->xs[ja], x1 = cw->xs[jb - 1];
+    if (!subject_touches(cw, s, fmax(x0, x1))) return; /* out of contact throughout */
+    if (node >= 0) {
+        totals v[PROXY_DEGREE + 1];
+        size_t contacts = 0;
+        if (subject_proxy(cw, s, x0, x1, v, &contacts)) {
+            proxy_sum *ps = &cw->proxies[node];
+            for (int k = 0; k <= PROXY_DEGREE; ++k) {
+                ps->at[k].F += v[k].F;
+                ps->at[k].A += v[k].A;
+                ps->at[k].L += v[k].L;
+            }
+            ps->contacts += contacts;
+            return;
         }
         const size_t mid = ja + (jb - ja) / 2;
         if (jb - ja >= 2 * PROXY_MIN_SAMPLES || node == 0) {
             const int left = 2 * node + 1, right = 2 * node + 2;
-            cover(cw, i, w, ja, mid, mid - ja >= PROXY_MIN_SAMPLES && left < PROXY_NODES ? left : -1);
-            cover(cw, i, w, mid, jb, jb - mid >= PROXY_MIN_SAMPLES && right < PROXY_NODES ? right : -1);
+            cover(cw, s, ja, mid, mid - ja >= PROXY_MIN_SAMPLES && left < PROXY_NODES ? left : -1);
+            cover(cw, s, mid, jb, jb - mid >= PROXY_MIN_SAMPLES && right < PROXY_NODES ? right : -1);
             return;
         }
     }
-    walk_contact(c, cw->b, i, w, cw->xs + ja, jb - ja, cw->acc + (ja - cw->j0));
+    subject_direct(cw, s, ja, jb);
 }
 
 /* The tree node `node` on samples [ja, jb): its proxied contacts' interpolant at each sample
@@ -710,46 +1068,74 @@ static void add_proxies(const chunk_walk *cw, size_t ja, size_t jb, int node) {
     }
 }
 
-static void sample_partials(const mft_contact *c, enum branch b, const double *xs, size_t m,
-                            size_t lb0, size_t lb1) {
-    const size_t chunks = (m + SAMPLE_CHUNK - 1) / SAMPLE_CHUNK;
+/* Chunk blk of the samples xs[0 .. m) into own block lb's partials: the block's contacts one by
+ * one or, ct not NULL, its cluster tree. */
+static void sum_chunk(const mft_contact *c, enum branch b, const double *xs, size_t m, size_t lb,
+                      size_t blk, const cluster_tree *ct) {
     const size_t n = b == BRANCH_LOADING ? c->count : c->active;
-    const size_t width = 4 * m;
-    const long tasks = (long)((lb1 - lb0) * chunks);
-#pragma omp parallel for schedule(dynamic, 1)
-    for (long task = 0; task < tasks; ++task) {
-        const size_t lb = lb0 + (size_t)task / chunks, blk = (size_t)task % chunks;
-        const size_t j0 = blk * SAMPLE_CHUNK;
-        const size_t j1 = j0 + SAMPLE_CHUNK < m ? j0 + SAMPLE_CHUNK : m;
-        double *part = c->partials + lb * width;
-        totals acc[SAMPLE_CHUNK];
-        proxy_sum proxies[PROXY_NODES];
-        memset(proxies, 0, sizeof proxies);
-        for (size_t j = j0; j < j1; ++j) acc[j - j0] = (totals){0.0, 0.0, 0.0, 0};
-        const double tail_tol =
-            b == BRANCH_VISCOELASTIC
-                ? fmax(PROXY_TOL, PROXY_PATH_FACTOR * (c->tol > 0.0 ? c->tol : MFT_MULLER_DEFAULT_TOLERANCE))
-                : PROXY_TOL;
-        const int start_singular =
-            mft__muller_law_make(c->material.gent_schultz_n, 1.0, c->tol).int_exponent == 0;
-        chunk_walk cw = {c, b, xs, j0, acc, proxies, tail_tol, start_singular, {0}, {0}, {0}, {0}};
-        for (int k = 0; k <= PROXY_DEGREE; ++k) {
-            cw.cos_k[k] = cos(MFT__PI * k / PROXY_DEGREE);
-            const double w = (k & 1 ? -1.0 : 1.0) * (k == 0 || k == PROXY_DEGREE ? 0.5 : 1.0);
-            cw.bary_w[k] = w;
-            cw.last_w[k] = w / PROXY_DEGREE;
-            cw.before_w[k] = 2.0 * w * cw.cos_k[k] / PROXY_DEGREE;
-        }
-        const int tree = j1 - j0 >= PROXY_MIN_SAMPLES && !c->direct_samples ? 0 : -1;
+    const size_t j0 = blk * SAMPLE_CHUNK;
+    const size_t j1 = j0 + SAMPLE_CHUNK < m ? j0 + SAMPLE_CHUNK : m;
+    double *part = c->partials + lb * 4 * m;
+    totals acc[SAMPLE_CHUNK];
+    proxy_sum proxies[PROXY_NODES];
+    memset(proxies, 0, sizeof proxies);
+    for (size_t j = j0; j < j1; ++j) acc[j - j0] = (totals){0.0, 0.0, 0.0, 0};
+    const double tail_tol =
+        b == BRANCH_VISCOELASTIC
+            ? fmax(PROXY_TOL, PROXY_PATH_FACTOR * (c->tol > 0.0 ? c->tol : MFT_MULLER_DEFAULT_TOLERANCE))
+            : PROXY_TOL;
+    const int start_singular =
+        mft__muller_law_make(c->material.gent_schultz_n, 1.0, c->tol).int_exponent == 0;
+    chunk_walk cw = {c, b, xs, j0, acc, proxies, tail_tol, start_singular, {0}, {0}, {0}, {0}};
+    lobatto_cosines(PROXY_DEGREE + 1, cw.cos_k);
+    for (int k = 0; k <= PROXY_DEGREE; ++k) {
+        const double w = (k & 1 ? -1.0 : 1.0) * (k == 0 || k == PROXY_DEGREE ? 0.5 : 1.0);
+        cw.bary_w[k] = w;
+        cw.last_w[k] = w / PROXY_DEGREE;
+        cw.before_w[k] = 2.0 * w * cw.cos_k[k] / PROXY_DEGREE;
+    }
+    const int tree = j1 - j0 >= PROXY_MIN_SAMPLES && !c->direct_samples ? 0 : -1;
+    if (ct != NULL) {
+        const subject s = {0, NULL, ct};
+        cover(&cw, &s, j0, j1, tree);
+    } else {
         size_t lo, hi;
         block_range(c, lb, n, &lo, &hi);
         for (size_t i = lo; i < hi; ++i) {
             walker w = {{0}, {0}};
             if (b == BRANCH_VISCOELASTIC) w.v = path_of(c, i);
-            cover(&cw, i, &w, j0, j1, tree);
+            const subject s = {i, &w, NULL};
+            cover(&cw, &s, j0, j1, tree);
         }
-        if (tree == 0) add_proxies(&cw, j0, j1, 0);
-        for (size_t j = j0; j < j1; ++j) totals_to_vector(acc[j - j0], part + 4 * j);
+    }
+    if (tree == 0) add_proxies(&cw, j0, j1, 0);
+    for (size_t j = j0; j < j1; ++j) totals_to_vector(acc[j - j0], part + 4 * j);
+}
+
+static void sample_partials(const mft_contact *c, enum branch b, const double *xs, size_t m,
+                            size_t lb0, size_t lb1) {
+    const size_t chunks = (m + SAMPLE_CHUNK - 1) / SAMPLE_CHUNK;
+    const size_t n = b == BRANCH_LOADING ? c->count : c->active;
+    const long blocks = (long)(lb1 - lb0);
+    /* clustered blocks: one task each, its tree built once (in the thread's work tree) */
+#pragma omp parallel for schedule(dynamic, 1) if (blocks > 1)
+    for (long k = 0; k < blocks; ++k) {
+        const size_t lb = lb0 + (size_t)k;
+        size_t lo, hi;
+        double r_lo = 0.0, r_hi = 0.0;
+        block_range(c, lb, n, &lo, &hi);
+        c->clustered[lb] = (unsigned char)cluster_worth(c, b, lo, hi, xs, m, &r_lo, &r_hi);
+        if (!c->clustered[lb]) continue;
+        cluster_tree *ct = &c->clusters[mft__thread_index()];
+        cluster_prepare(c, b, lo, hi, r_lo, r_hi, ct);
+        for (size_t blk = 0; blk < chunks; ++blk) sum_chunk(c, b, xs, m, lb, blk, ct);
+    }
+    /* the others: one task per (block, chunk) */
+    const long tasks = blocks * (long)chunks;
+#pragma omp parallel for schedule(dynamic, 1)
+    for (long task = 0; task < tasks; ++task) {
+        const size_t lb = lb0 + (size_t)task / chunks, blk = (size_t)task % chunks;
+        if (!c->clustered[lb]) sum_chunk(c, b, xs, m, lb, blk, NULL);
     }
 }
 
@@ -817,7 +1203,7 @@ static double load_bound(const mft_contact *c, size_t ja, size_t jb, double righ
         double U = 0.0;
         for (size_t i = lo; i < hi; ++i) {
             const double d_bar = (right - c->gap_m[i]) / c->delta0_m[i];
-            const double a_bar = mft_jkr_a_bar_from_delta_bar(d_bar);
+            const double a_bar = jkr_a_bar(c, d_bar);
             const double F = c->F0_N[i] * mft_jkr_load_bar(a_bar, d_bar);
             U += i <= ja ? F : fmax(F, 0.0);
         }
@@ -1261,6 +1647,12 @@ static double last_release(mft_contact *c) {
 }
 
 void mft__contact_sample_directly(mft_contact *c, int direct) { c->direct_samples = direct; }
+
+size_t mft__contact_clustered_blocks(const mft_contact *c) {
+    size_t k = 0;
+    for (size_t lb = 0; lb < own_blocks(c); ++lb) k += c->clustered[lb];
+    return k;
+}
 
 void mft__contact_shift_last_release(mft_contact *c, double shift_m) {
     c->last_release_shift_m = shift_m;

@@ -164,6 +164,8 @@ void mft__contact_shift_last_release(struct mft_contact *c, double shift_m);
 /* For tests: every curve sample summed contact by contact (direct != 0), without the proxies
  * of the aggregated sums (src/contact.c, sample_partials). */
 void mft__contact_sample_directly(struct mft_contact *c, int direct);
+/* Tests: how many own blocks the last curve summed by clusters (src/contact.c). */
+size_t mft__contact_clustered_blocks(const struct mft_contact *c);
 
 /* ---- figures (src/plot.c) ---- */
 

@@ -971,6 +971,60 @@ static void test_aggregated_sums_against_direct(void **state) {
     mft_surface_free(s);
 }
 
+/* Clustered sums (src/contact.c): on a pattern dense on the scale of the samples, the loading
+ * and elastic curves summed by clusters of contacts match the direct sums to 1e-12 of the
+ * curve's size, with radii spread as in the paper (100–110 µm), all equal (one radius: the
+ * weights in ln R collapse to one point), in blocks of 1024, and not clustered at all when the
+ * radii spread too far for the interpolation in ln R (60–120 µm). */
+static void clustered_case(double radius_min_m, double radius_max_m, size_t block,
+                           int clustered) {
+    const mft_surface_spec spec = {MFT_SURFACE_RANDOM, 1.6e-2, 2e7, 40e-6, 2e-6, radius_min_m,
+                                   radius_max_m, NULL};
+    const double lens_m = 1000.0; /* nearly flat: most caps touch (bench/bench.sh) */
+    mft_error err = {0};
+    mft_surface *s = mft_surface_generate(&spec, lens_m, 5, &err);
+    if (s == NULL) fail_msg("%s", err.message);
+    const mft_contact_split split = {0, 1, block, NULL, NULL};
+    mft_contact *fast = mft_contact_create_split(s, &PAPER, lens_m, 200, &split, &err);
+    mft_contact *direct = mft_contact_create_split(s, &PAPER, lens_m, 200, &split, &err);
+    assert_non_null(fast);
+    assert_non_null(direct);
+    mft__contact_sample_directly(direct, 1);
+    mft_loading_result Lf, Ld;
+    assert_int_equal(mft_contact_load(fast, 1.0, &Lf, &err), MFT_OK);
+    assert_int_equal(mft_contact_load(direct, 1.0, &Ld, &err), MFT_OK);
+    assert_memory_equal(&Lf, &Ld, sizeof Lf);
+    assert_true(Lf.contacts_at_max > 3000);
+    const size_t loading_clusters = mft__contact_clustered_blocks(fast);
+    int differs[2] = {0, 0};
+    assert_curves_close(mft_contact_loading_curve(fast), mft_contact_loading_curve(direct), 1e-12,
+                        &differs[0]);
+    mft_unloading_result Uf, Ud;
+    assert_int_equal(mft_contact_unload(fast, MFT_UNLOADING_ELASTIC, NAN, 0.0, &Uf, &err), MFT_OK);
+    assert_int_equal(mft_contact_unload(direct, MFT_UNLOADING_ELASTIC, NAN, 0.0, &Ud, &err), MFT_OK);
+    const size_t elastic_clusters = mft__contact_clustered_blocks(fast);
+    support_assert_rel(Uf.pull_off_N, Ud.pull_off_N, 1e-12, "pull-off");
+    assert_curves_close(mft_contact_unloading_curve(fast), mft_contact_unloading_curve(direct),
+                        1e-12, &differs[1]);
+    if (clustered) {
+        assert_true(loading_clusters > 0 && elastic_clusters > 0);
+        assert_true(differs[0] && differs[1]); /* not the direct sums' bits */
+    } else {
+        assert_true(loading_clusters == 0 && elastic_clusters == 0);
+    }
+    mft_contact_free(fast);
+    mft_contact_free(direct);
+    mft_surface_free(s);
+}
+
+static void test_clustered_sums_against_direct(void **state) {
+    (void)state;
+    clustered_case(100e-6, 110e-6, 0, 1);
+    clustered_case(105e-6, 105e-6, 0, 1);
+    clustered_case(100e-6, 110e-6, 1024, 1);
+    clustered_case(60e-6, 120e-6, 0, 0);
+}
+
 static void test_split_bad_arguments(void **state) {
     (void)state;
     mft_surface *s = paper_random(1.5e-3, 3);
@@ -1005,6 +1059,7 @@ int main(void) {
         cmocka_unit_test(test_streamed_paths_equal_kept),
         cmocka_unit_test(test_tabulated_paths_against_direct),
         cmocka_unit_test(test_aggregated_sums_against_direct),
+        cmocka_unit_test(test_clustered_sums_against_direct),
         cmocka_unit_test(test_split_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
