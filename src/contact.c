@@ -1694,14 +1694,22 @@ static void pull_off_window(const double *xs, size_t m, size_t j, double *lo, do
 /* Streamed paths, this part's blocks one after the other: each block's paths are integrated
  * into the (emptied) stores and its samples summed, on the grid of the last release found by
  * last_release. The releases, works and steps of every contact are kept. */
+/* Blocks streamed at a time, per thread: their samples are summed as one set of (block, chunk)
+ * tasks, enough for the threads to share whatever the chunks cost (the chunk holding a block's
+ * detachments costs most). */
+#define STREAM_BLOCKS_PER_THREAD 2
+
 static void stream_blocks(mft_contact *c, size_t m, path_round *pr, mft_error *err) {
-    for (size_t lb = 0; lb < own_blocks(c); ++lb) {
-        size_t lo, hi;
+    const size_t group = (size_t)c->threads * STREAM_BLOCKS_PER_THREAD;
+    for (size_t lb = 0; lb < own_blocks(c); lb += group) {
+        const size_t lb1 = lb + group < own_blocks(c) ? lb + group : own_blocks(c);
+        size_t lo, hi, lo_last, hi_last;
         block_range(c, lb, c->active, &lo, &hi);
+        block_range(c, lb1 - 1, c->active, &lo_last, &hi_last);
         for (int t = 0; t < c->threads; ++t) c->stores[t].count = 0;
-        integrate_paths(c, lo, hi, pr, err);
+        integrate_paths(c, lo, hi_last, pr, err);
         if (pr->stop || pr->failed_at != SIZE_MAX) return;
-        sample_partials(c, BRANCH_VISCOELASTIC, c->sample_m, m, lb, lb + 1);
+        sample_partials(c, BRANCH_VISCOELASTIC, c->sample_m, m, lb, lb1);
     }
 }
 
