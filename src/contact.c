@@ -81,16 +81,59 @@ typedef struct {
 } cluster_node;
 
 /* Asperities sorted by a value (their gaps at create, their events in a cluster tree). */
-typedef struct {
-    double value;
-    size_t index;
-} sort_key;
+typedef mft__sort_key sort_key;
 
 static int compare_key(const void *pa, const void *pb) {
     const sort_key *a = pa, *b = pb;
     if (a->value < b->value) return -1;
     if (a->value > b->value) return 1;
     return (a->index > b->index) - (a->index < b->index); /* stable: same order everywhere */
+}
+
+/* An LSD radix sort of the values' bit patterns (ordered like the values when the sign bit is
+ * clear), RADIX_BITS a pass, stable, so that equal values keep their input (index) order. */
+#define RADIX_BITS 16
+static int radix_sort_keys(sort_key *keys, sort_key *tmp, size_t n) {
+    size_t *count = malloc(((size_t)1 << RADIX_BITS) * sizeof *count);
+    if (count == NULL) return 0;
+    sort_key *from = keys, *to = tmp;
+    for (int shift = 0; shift < 64; shift += RADIX_BITS) {
+        const uint64_t mask = ((uint64_t)1 << RADIX_BITS) - 1;
+        memset(count, 0, ((size_t)1 << RADIX_BITS) * sizeof *count);
+        for (size_t i = 0; i < n; ++i) {
+            uint64_t bits;
+            memcpy(&bits, &from[i].value, sizeof bits);
+            ++count[(bits >> shift) & mask];
+        }
+        uint64_t first;
+        memcpy(&first, &from[0].value, sizeof first);
+        if (count[(first >> shift) & mask] == n) continue; /* one digit: nothing moves */
+        size_t at = 0;
+        for (size_t d = 0; d <= mask; ++d) {
+            const size_t k = count[d];
+            count[d] = at;
+            at += k;
+        }
+        for (size_t i = 0; i < n; ++i) {
+            uint64_t bits;
+            memcpy(&bits, &from[i].value, sizeof bits);
+            to[count[(bits >> shift) & mask]++] = from[i];
+        }
+        sort_key *swap = from;
+        from = to;
+        to = swap;
+    }
+    if (from != keys) memcpy(keys, from, n * sizeof *keys);
+    free(count);
+    return 1;
+}
+
+void mft__sort_keys(mft__sort_key *keys, size_t n) {
+    int sortable = n > 0; /* finite and >= +0: the radix sort's domain */
+    for (size_t i = 0; i < n; ++i) sortable &= isfinite(keys[i].value) && !signbit(keys[i].value);
+    sort_key *tmp = sortable ? malloc(n * sizeof *tmp) : NULL;
+    if (tmp == NULL || !radix_sort_keys(keys, tmp, n)) qsort(keys, n, sizeof *keys, compare_key);
+    free(tmp);
 }
 
 typedef struct cluster_tree {
@@ -354,22 +397,30 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
         g_min = fmin(g_min, keys[i].value);
     }
     for (size_t i = 0; i < n; ++i) keys[i].value -= g_min;
-    qsort(keys, n, sizeof *keys, compare_key);
-    for (size_t k = 0; k < n; ++k) {
-        const size_t i = keys[k].index;
+    mft__sort_keys(keys, n);
+    /* the scales, in parallel; the first asperity (in gap order) without any is named */
+    size_t bad = SIZE_MAX;
+#pragma omp parallel for schedule(static) reduction(min : bad)
+    for (long lk = 0; lk < (long)n; ++lk) {
+        const size_t k = (size_t)lk, i = keys[k].index;
         mft_jkr_scales s;
         if (mft_jkr_scales_compute(R[i], material->reduced_modulus_Pa,
                                    material->work_of_adhesion_J_m2, &s) != MFT_OK) {
-            mft__error_set(err, MFT_ERR_RANGE, "contact: asperity %zu has radius %g m", i, R[i]);
-            free(keys);
-            mft_contact_free(c);
-            return NULL;
+            bad = k < bad ? k : bad;
+            continue;
         }
         c->gap_m[k] = keys[k].value;
         c->radius_m[k] = R[i];
         c->a0_m[k] = s.a0_m;
         c->delta0_m[k] = s.delta0_m;
         c->F0_N[k] = s.F0_N;
+    }
+    if (bad != SIZE_MAX) {
+        const size_t i = keys[bad].index;
+        mft__error_set(err, MFT_ERR_RANGE, "contact: asperity %zu has radius %g m", i, R[i]);
+        free(keys);
+        mft_contact_free(c);
+        return NULL;
     }
     free(keys);
     return c;

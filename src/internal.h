@@ -164,6 +164,14 @@ void mft__contact_shift_last_release(struct mft_contact *c, double shift_m);
 /* For tests: every curve sample summed contact by contact (direct != 0), without the proxies
  * of the aggregated sums (src/contact.c, sample_partials). */
 void mft__contact_sample_directly(struct mft_contact *c, int direct);
+/* Values with their indices, given in index order, sorted by value and then index (ties keep
+ * their order): by a radix sort when every value is finite and without sign bit (a 10^6-cap
+ * pattern's gaps: ~0.4 s with qsort, a few tens of ms so), else by qsort. */
+typedef struct {
+    double value;
+    size_t index;
+} mft__sort_key;
+void mft__sort_keys(mft__sort_key *keys, size_t n);
 /* Tests: how many own blocks the last curve summed by clusters (src/contact.c). */
 size_t mft__contact_clustered_blocks(const struct mft_contact *c);
 

@@ -1025,6 +1025,45 @@ static void test_clustered_sums_against_direct(void **state) {
     clustered_case(60e-6, 120e-6, 0, 0);
 }
 
+static int by_value_then_index(const void *pa, const void *pb) {
+    const mft__sort_key *a = pa, *b = pb;
+    if (a->value != b->value) return a->value < b->value ? -1 : 1;
+    return a->index < b->index ? -1 : a->index > b->index;
+}
+
+/* The gaps' sort (mft__sort_keys: a radix sort of the bit patterns) gives qsort's order, ties in
+ * index order: many ties, zeros, subnormals, 1e300; and with a negative value (qsort itself). */
+static void test_sort_keys_like_qsort(void **state) {
+    (void)state;
+    const size_t n = 200000;
+    mft__sort_key *a = malloc(n * sizeof *a), *b = malloc(n * sizeof *b);
+    assert_non_null(a);
+    assert_non_null(b);
+    for (int negative = 0; negative < 2; ++negative) {
+        unsigned long r = 12345;
+        for (size_t i = 0; i < n; ++i) {
+            r = r * 6364136223846793005UL + 1442695040888963407UL;
+            const unsigned kind = (unsigned)(r >> 60);
+            const double u = (double)(r >> 11) * 0x1p-53;
+            const double v = kind < 4    ? (double)((r >> 20) % 50) * 1e-6 /* ties */
+                             : kind < 5  ? 0.0
+                             : kind < 6  ? u * 1e-310 /* subnormal */
+                             : kind < 7  ? u * 1e300
+                                         : u * 3e-5;
+            a[i] = (mft__sort_key){negative && i == n / 2 ? -1e-6 : v, i};
+        }
+        memcpy(b, a, n * sizeof *a);
+        mft__sort_keys(a, n);
+        qsort(b, n, sizeof *b, by_value_then_index);
+        for (size_t i = 0; i < n; ++i) {
+            assert_true(a[i].value == b[i].value);
+            assert_int_equal(a[i].index, b[i].index);
+        }
+    }
+    free(a);
+    free(b);
+}
+
 static void test_split_bad_arguments(void **state) {
     (void)state;
     mft_surface *s = paper_random(1.5e-3, 3);
@@ -1060,6 +1099,7 @@ int main(void) {
         cmocka_unit_test(test_tabulated_paths_against_direct),
         cmocka_unit_test(test_aggregated_sums_against_direct),
         cmocka_unit_test(test_clustered_sums_against_direct),
+        cmocka_unit_test(test_sort_keys_like_qsort),
         cmocka_unit_test(test_split_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
