@@ -7,6 +7,7 @@
 
 #include "mft/muller.h"
 #include "mft/status.h"
+#include "mft/surface.h"
 
 #if defined(__GNUC__)
 #define MFT__PRINTF(f, a) __attribute__((format(printf, f, a)))
@@ -154,6 +155,15 @@ typedef struct {
 } mft__jkr_table;
 void mft__jkr_table_init(mft__jkr_table *table);
 double mft__jkr_s_from_table(const mft__jkr_table *table, double delta_bar);
+
+/* ---- surfaces (src/surface.c) ---- */
+
+/* mft_surface_generate with the random placement's tie margin (RSA_CLEARANCE_MARGIN, 1e-9 of
+ * the largest base) given: tests widen it so that the exact test of near ties runs often. Any
+ * margin gives the same pattern. */
+mft_surface *mft__surface_generate_margin(const mft_surface_spec *spec, double lens_radius_m,
+                                          unsigned long seed, double tie_margin,
+                                          mft_error *err);
 
 /* ---- contacts (src/contact.c) ---- */
 

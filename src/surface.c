@@ -8,7 +8,8 @@
  *      R = R_min + (R_max − R_min) u (one gsl_rng_uniform; no draw when R_min == R_max), then
  *      its height (no draw when σ = 0, else gsl_ran_gaussian_ziggurat draws until 0 < h <= 2R);
  *   2. random only, for each cap in turn: x then y (two gsl_rng_uniform) until the cap's base
- *      overlaps no cap placed before it.
+ *      overlaps no cap placed before it (the positions are drawn ahead in batches and their
+ *      tests prepared in parallel, which changes no draw and no decision: rsa_candidate).
  * Radius before height, because the height's upper bound 2R (a cap cannot be taller than its
  * sphere) depends on it: the height is then a Gaussian truncated to (0, 2R], and no pair has to
  * be redrawn. All sizes are drawn before any position, so the placement never biases the
@@ -342,18 +343,128 @@ typedef struct {
     size_t next;
 } placed_cap;
 
+/* Cap p overlaps the base of radius b at (x, y). */
+static int overlaps(const placed_cap *p, double x, double y, double b) {
+    const double dx = x - p->x_m, dy = y - p->y_m, reach = b + p->base_m;
+    return dx * dx + dy * dy < reach * reach;
+}
+
 /* No cap of the cell list from `first` overlaps the base of radius b at (x, y). */
 static int is_clear(const placed_cap *placed, size_t first, double x, double y, double b) {
-    for (size_t q = first; q != CELL_EMPTY; q = placed[q].next) {
-        const double dx = x - placed[q].x_m, dy = y - placed[q].y_m;
-        const double reach = b + placed[q].base_m;
-        if (dx * dx + dy * dy < reach * reach) return 0;
+    for (size_t q = first; q != CELL_EMPTY; q = placed[q].next)
+        if (overlaps(&placed[q], x, y, b)) return 0;
+    return 1;
+}
+
+/* A candidate position drawn ahead of its placement, its cell, and its clearance: the largest
+ * base radius it would take among the caps placed before its batch, min (d − b_q) over them
+ * (+∞ if none is near; any value below b_min once it is below, since no cap fits then).
+ * Computing the clearances is the placement's costly part (each reads a few cache lines at
+ * random); it is done for RSA_BATCH candidates at once, in parallel, and the
+ * placement then takes the candidates in order exactly as sequential addition does: a base
+ * below the clearance by more than RSA_CLEARANCE_MARGIN·b_max fits (unless a cap placed from
+ * the same batch is in the way), one above it by as much does not, and the rare ones in
+ * between are tested exactly as before. The pattern is the same bits for any number of threads
+ * and as one candidate at a time. */
+#define RSA_BATCH 4096
+#define RSA_CLEARANCE_MARGIN 1e-9 /* rounding in d − b_q is ~1e-16 of it */
+#define RSA_PARALLEL_CAPS 20000   /* fewer caps: the batch is too small to share */
+
+typedef struct {
+    double x_m, y_m, clearance_m;
+    size_t cx, cy;
+} rsa_candidate;
+
+/* The cells around candidate cd's (3×3 within the g × g grid): [*x0, *x1] × [*y0, *y1]. */
+static void around(const rsa_candidate *cd, size_t g, size_t *x0, size_t *x1, size_t *y0,
+                   size_t *y1) {
+    *x0 = cd->cx > 0 ? cd->cx - 1 : 0;
+    *x1 = cd->cx + 1 < g ? cd->cx + 1 : g - 1;
+    *y0 = cd->cy > 0 ? cd->cy - 1 : 0;
+    *y1 = cd->cy + 1 < g ? cd->cy + 1 : g - 1;
+}
+
+/* The caps placed from the current batch, by cell: an open-addressing table of (cell, first
+ * cap) with RSA_BATCH_SLOTS slots (a power of two, twice the batch), and the caps' own chain
+ * in next (indexed from the batch's first cap). */
+#define RSA_BATCH_SLOTS (2 * RSA_BATCH)
+typedef struct {
+    size_t cell[RSA_BATCH_SLOTS], first[RSA_BATCH_SLOTS];
+    size_t used[RSA_BATCH], used_count;
+    size_t first_cap, next[RSA_BATCH];
+} batch_cells;
+
+static void batch_cells_clear(batch_cells *bc, size_t first_cap) {
+    for (size_t u = 0; u < bc->used_count; ++u) bc->cell[bc->used[u]] = CELL_EMPTY;
+    bc->used_count = 0;
+    bc->first_cap = first_cap;
+}
+
+static size_t batch_cells_slot(const batch_cells *bc, size_t cell) {
+    size_t h = (size_t)((cell * 0x9E3779B97F4A7C15ULL) >> 20) & (RSA_BATCH_SLOTS - 1);
+    while (bc->cell[h] != CELL_EMPTY && bc->cell[h] != cell) h = (h + 1) & (RSA_BATCH_SLOTS - 1);
+    return h;
+}
+
+static void batch_cells_add(batch_cells *bc, size_t cell, size_t cap) {
+    const size_t h = batch_cells_slot(bc, cell);
+    if (bc->cell[h] == CELL_EMPTY) {
+        bc->cell[h] = cell;
+        bc->first[h] = CELL_EMPTY;
+        bc->used[bc->used_count++] = h;
     }
+    bc->next[cap - bc->first_cap] = bc->first[h];
+    bc->first[h] = cap;
+}
+
+/* No cap placed from the batch in `cell` overlaps the base of radius b at (x, y). */
+static int batch_clear(const batch_cells *bc, const placed_cap *placed, size_t cell, double x,
+                       double y, double b) {
+    const size_t h = batch_cells_slot(bc, cell);
+    if (bc->cell[h] == CELL_EMPTY) return 1;
+    for (size_t q = bc->first[h]; q != CELL_EMPTY; q = bc->next[q - bc->first_cap])
+        if (overlaps(&placed[q], x, y, b)) return 0;
+    return 1;
+}
+
+static double rsa_clearance(const placed_cap *placed, const size_t *head, size_t g,
+                            const rsa_candidate *cd, double enough_m) {
+    double clearance = INFINITY;
+    size_t x0, x1, y0, y1;
+    around(cd, g, &x0, &x1, &y0, &y1);
+    /* the own cell first: most candidates that fit no cap are told there */
+    for (int pass = 0; pass < 2; ++pass)
+        for (size_t jy = y0; jy <= y1; ++jy)
+            for (size_t ix = x0; ix <= x1; ++ix) {
+                if ((ix == cd->cx && jy == cd->cy) != (pass == 0)) continue;
+                for (size_t q = head[jy * g + ix]; q != CELL_EMPTY; q = placed[q].next) {
+                    const double dx = cd->x_m - placed[q].x_m, dy = cd->y_m - placed[q].y_m;
+                    clearance = fmin(clearance, sqrt(dx * dx + dy * dy) - placed[q].base_m);
+                    if (clearance < enough_m) return clearance; /* fits no cap */
+                }
+            }
+    return clearance;
+}
+
+/* Whether the base b at candidate cd overlaps no cap placed so far: those before its batch told
+ * by its clearance (or, within the margin, tested exactly), those from its batch in bc. */
+static int rsa_clear(const placed_cap *placed, const size_t *head, size_t g,
+                     const batch_cells *bc, const rsa_candidate *cd, double b, double margin) {
+    if (b >= cd->clearance_m + margin) return 0;
+    const int tie = b > cd->clearance_m - margin;
+    size_t x0, x1, y0, y1;
+    around(cd, g, &x0, &x1, &y0, &y1);
+    for (size_t jy = y0; jy <= y1; ++jy)
+        for (size_t ix = x0; ix <= x1; ++ix)
+            if (tie ? !is_clear(placed, head[jy * g + ix], cd->x_m, cd->y_m, b)
+                    : !batch_clear(bc, placed, jy * g + ix, cd->x_m, cd->y_m, b))
+                return 0;
     return 1;
 }
 
 /* Random sequential addition (draw order in the file's header). */
-static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, mft_error *err) {
+static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, double tie_margin,
+                                    mft_error *err) {
     const double side = sp->side_m, half = 0.5 * side;
     const double n_real = round(sp->density_m2 * side * side);
     if (!(n_real >= 1.0)) {
@@ -372,8 +483,12 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, mf
     mft_surface *surf = mft_surface_create(n);
     double *base = malloc(n * sizeof *base);
     placed_cap *placed = malloc(n * sizeof *placed);
+    rsa_candidate *batch = malloc(RSA_BATCH * sizeof *batch);
+    batch_cells *bc = malloc(sizeof *bc);
     size_t *head = NULL;
-    if (surf == NULL || base == NULL || placed == NULL) goto nomem;
+    if (surf == NULL || base == NULL || placed == NULL || batch == NULL || bc == NULL) goto nomem;
+    for (size_t h = 0; h < RSA_BATCH_SLOTS; ++h) bc->cell[h] = CELL_EMPTY;
+    bc->used_count = 0;
 
     /* step 1: all sizes */
     double b_min = HUGE_VAL, b_max = 0.0;
@@ -414,10 +529,22 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, mf
     if (head == NULL) goto nomem;
     for (size_t c = 0; c < g * g; ++c) head[c] = CELL_EMPTY;
 
-    /* step 2: positions */
-    for (size_t k = 0; k < n; ++k) {
-        int attempts = 0;
-        for (;;) {
+    /* step 2: positions, from candidates drawn RSA_BATCH at a time (rsa_clearance) */
+    size_t k = 0;
+    int attempts = 0;
+    while (k < n) {
+        for (size_t j = 0; j < RSA_BATCH; ++j) {
+            batch[j].x_m = (gsl_rng_uniform(rng) - 0.5) * side;
+            batch[j].y_m = (gsl_rng_uniform(rng) - 0.5) * side;
+            batch[j].cx = cell_of(batch[j].x_m, half, cell, g);
+            batch[j].cy = cell_of(batch[j].y_m, half, cell, g);
+        }
+#pragma omp parallel for schedule(static) if (n >= RSA_PARALLEL_CAPS)
+        for (long j = 0; j < (long)RSA_BATCH; ++j)
+            batch[j].clearance_m =
+                rsa_clearance(placed, head, g, &batch[j], b_min - tie_margin * b_max);
+        batch_cells_clear(bc, k);
+        for (size_t j = 0; j < RSA_BATCH && k < n; ++j) {
             if (attempts == RSA_MAX_ATTEMPTS) {
                 mft__error_set(err, MFT_ERR_RANGE,
                                "surface: density %g 1/m^2 cannot be reached with "
@@ -428,27 +555,24 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, mf
                 goto fail;
             }
             ++attempts;
-            const double x = (gsl_rng_uniform(rng) - 0.5) * side;
-            const double y = (gsl_rng_uniform(rng) - 0.5) * side;
-            const size_t cx = cell_of(x, half, cell, g), cy = cell_of(y, half, cell, g);
-            /* the cap's own cell first: most overlaps are found there, before the neighbours'
-             * memory is touched (the answer does not depend on the order) */
-            int clear = is_clear(placed, head[cy * g + cx], x, y, base[k]);
-            for (size_t jy = cy > 0 ? cy - 1 : 0; clear && jy <= cy + 1 && jy < g; ++jy)
-                for (size_t ix = cx > 0 ? cx - 1 : 0; clear && ix <= cx + 1 && ix < g; ++ix)
-                    if (ix != cx || jy != cy)
-                        clear = is_clear(placed, head[jy * g + ix], x, y, base[k]);
+            const rsa_candidate *cd = &batch[j];
+            const double b = base[k];
+            const int clear = rsa_clear(placed, head, g, bc, cd, b, tie_margin * b_max);
             if (!clear) continue;
-            surf->x_m[k] = x;
-            surf->y_m[k] = y;
-            const size_t c = cy * g + cx;
-            placed[k] = (placed_cap){x, y, base[k], head[c]};
+            surf->x_m[k] = cd->x_m;
+            surf->y_m[k] = cd->y_m;
+            const size_t c = cd->cy * g + cd->cx;
+            placed[k] = (placed_cap){cd->x_m, cd->y_m, b, head[c]};
             head[c] = k;
-            break;
+            batch_cells_add(bc, c, k);
+            ++k;
+            attempts = 0;
         }
     }
     surf->count = n;
     free(head);
+    free(bc);
+    free(batch);
     free(placed);
     free(base);
     return surf;
@@ -456,14 +580,17 @@ nomem:
     mft__error_set(err, MFT_ERR_NOMEM, "surface: out of memory for %zu random caps", n);
 fail:
     free(head);
+    free(bc);
+    free(batch);
     free(placed);
     free(base);
     mft_surface_free(surf);
     return NULL;
 }
 
-mft_surface *mft_surface_generate(const mft_surface_spec *spec, double lens_radius_m,
-                                  unsigned long seed, mft_error *err) {
+mft_surface *mft__surface_generate_margin(const mft_surface_spec *spec, double lens_radius_m,
+                                          unsigned long seed, double tie_margin,
+                                          mft_error *err) {
     if (spec == NULL) {
         mft__error_set(err, MFT_ERR_INVALID, "surface: NULL spec");
         return NULL;
@@ -494,7 +621,7 @@ mft_surface *mft_surface_generate(const mft_surface_spec *spec, double lens_radi
         }
         gsl_rng_set(rng, seed);
         surf = spec->kind == MFT_SURFACE_LATTICE ? generate_lattice(spec, rng, err)
-                                                 : generate_random(spec, rng, err);
+                                                 : generate_random(spec, rng, tie_margin, err);
         gsl_rng_free(rng);
         break;
     }
@@ -504,6 +631,11 @@ mft_surface *mft_surface_generate(const mft_surface_spec *spec, double lens_radi
     }
     if (surf != NULL) mft__error_clear(err);
     return surf;
+}
+
+mft_surface *mft_surface_generate(const mft_surface_spec *spec, double lens_radius_m,
+                                  unsigned long seed, mft_error *err) {
+    return mft__surface_generate_margin(spec, lens_radius_m, seed, RSA_CLEARANCE_MARGIN, err);
 }
 
 /* ---- CSV ----------------------------------------------------------------------------------- */

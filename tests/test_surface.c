@@ -21,6 +21,13 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <gsl/gsl_randist.h>
+#include <gsl/gsl_rng.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#include "../src/internal.h" /* mft__surface_generate_margin */
 #include "mft/surface.h"
 
 /* The paper's textured samples: a 10 mm pattern, 2e7 caps per m², heights 40 ± 5 µm, radii
@@ -452,6 +459,86 @@ static void test_random_reproducible(void **state) {
     mft_surface_free(c);
 }
 
+/* Random sequential addition written out plainly (the draw order of src/surface.c's header,
+ * every earlier cap tested): the oracle for the library's batched placement. */
+static void sequential_rsa(const mft_surface_spec *sp, unsigned long seed, size_t n, double *x,
+                           double *y) {
+    gsl_rng *rng = gsl_rng_alloc(gsl_rng_mt19937);
+    assert_non_null(rng);
+    gsl_rng_set(rng, seed);
+    double *b = malloc(n * sizeof *b);
+    assert_non_null(b);
+    for (size_t k = 0; k < n; ++k) {
+        double r = sp->radius_min_m, h = sp->height_mean_m;
+        if (sp->radius_max_m > sp->radius_min_m) {
+            r = sp->radius_min_m + (sp->radius_max_m - sp->radius_min_m) * gsl_rng_uniform(rng);
+            if (r > sp->radius_max_m) r = sp->radius_max_m;
+        }
+        if (sp->height_sigma_m > 0.0)
+            do h = sp->height_mean_m + gsl_ran_gaussian_ziggurat(rng, sp->height_sigma_m);
+            while (!(h > 0.0 && h <= 2.0 * r));
+        b[k] = sqrt(h * (2.0 * r - h));
+    }
+    for (size_t k = 0; k < n; ++k) {
+        for (int clear = 0; !clear;) {
+            x[k] = (gsl_rng_uniform(rng) - 0.5) * sp->side_m;
+            y[k] = (gsl_rng_uniform(rng) - 0.5) * sp->side_m;
+            clear = 1;
+            for (size_t q = 0; clear && q < k; ++q) {
+                const double dx = x[k] - x[q], dy = y[k] - y[q], reach = b[k] + b[q];
+                clear = !(dx * dx + dy * dy < reach * reach);
+            }
+        }
+    }
+    free(b);
+    gsl_rng_free(rng);
+}
+
+/* The batched placement (clearances computed ahead, in parallel) is sequential addition: the
+ * same positions bit for bit as the oracle, with the default tie margin and with one wide enough
+ * (5 % of the largest base) that the exact test of near ties runs for many candidates; on the
+ * paper's caps and on caps of very different bases (heights 40 ± 30 um). And the same bits for 1
+ * and 2 threads on 40000 caps, where the clearances are computed in parallel. */
+static void test_random_is_sequential_addition(void **state) {
+    (void)state;
+    for (int spread = 0; spread < 2; ++spread) {
+        mft_surface_spec spec = paper_spec(MFT_SURFACE_RANDOM);
+        if (spread) spec.height_sigma_m = 30e-6;
+        const size_t n = (size_t)round(spec.density_m2 * spec.side_m * spec.side_m);
+        double *x = malloc(n * sizeof *x), *y = malloc(n * sizeof *y);
+        assert_non_null(x);
+        assert_non_null(y);
+        sequential_rsa(&spec, 31, n, x, y);
+        for (int wide = 0; wide < 2; ++wide) {
+            mft_error err;
+            mft_surface *s =
+                wide ? mft__surface_generate_margin(&spec, LENS_RADIUS_M, 31, 0.05, &err)
+                     : mft_surface_generate(&spec, LENS_RADIUS_M, 31, &err);
+            assert_non_null(s);
+            assert_int_equal(mft_surface_count(s), n);
+            assert_memory_equal(mft_surface_x_m(s), x, n * sizeof *x);
+            assert_memory_equal(mft_surface_y_m(s), y, n * sizeof *y);
+            mft_surface_free(s);
+        }
+        free(x);
+        free(y);
+    }
+#ifdef _OPENMP
+    mft_surface_spec spec = paper_spec(MFT_SURFACE_RANDOM);
+    spec.side_m = sqrt(40000.0 / spec.density_m2);
+    const int threads = omp_get_max_threads();
+    omp_set_num_threads(1);
+    mft_surface *one = generate_ok(&spec, 8);
+    omp_set_num_threads(2);
+    mft_surface *two = generate_ok(&spec, 8);
+    omp_set_num_threads(threads);
+    assert_int_equal(mft_surface_count(one), 40000);
+    assert_true(same_arrays(one, two));
+    mft_surface_free(one);
+    mft_surface_free(two);
+#endif
+}
+
 static void test_random_unreachable(void **state) {
     (void)state;
     /* 9e5 caps of base >= ~60 um in 10 mm: far beyond the hexagonal limit, refused up front */
@@ -833,6 +920,7 @@ int main(void) {
         cmocka_unit_test(test_random_small_caps_and_count_rounding),
         cmocka_unit_test(test_random_heights_truncated),
         cmocka_unit_test(test_random_reproducible),
+        cmocka_unit_test(test_random_is_sequential_addition),
         cmocka_unit_test(test_random_unreachable),
         cmocka_unit_test(test_spec_validation),
         cmocka_unit_test(test_csv_round_trip),
