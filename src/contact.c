@@ -596,8 +596,11 @@ static totals totals_at(const mft_contact *c, enum branch b, double delta_m, siz
  * contribution is analytic well around it, the contribution is replaced by its interpolant at
  * PROXY_DEGREE + 1 Chebyshev–Lobatto points of the stretch. The contacts' values at those points
  * are added up, and the sum's interpolant gives the stretch's samples: PROXY_DEGREE + 1
- * evaluations a contact instead of one a sample. The stretches are the chunk and its halves,
- * quarters and eighths (a binary tree, PROXY_NODES of them, at least PROXY_MIN_SAMPLES samples each); a
+ * evaluations a contact instead of one a sample. The stretches are the chunk and its halves
+ * down to sixteenths (a binary tree, PROXY_NODES of them, at least PROXY_MIN_SAMPLES samples
+ * each; chunks of 512 rather than 256 take a contact's smooth stretch in fewer, longer
+ * proxies: the viscoelastic samples of 10^6 contacts 6.66 -> 6.44 s, 1024 gave 6.30 s but one
+ * task a block); a
  * contact takes the largest ones it qualifies for and is evaluated directly on the rest
  * (around its jump-in or release). It qualifies when
  *   - a priori, the nearest singularity of its contribution lies outside the Bernstein ellipse
@@ -610,10 +613,10 @@ static totals totals_at(const mft_contact *c, enum branch b, double delta_m, siz
  * against direct sums, test_contact). sample_partials fills the partials of own blocks [lb0, lb1)
  * (4 doubles per sample at partials + lb·4m), sample_sums adds them up; totals_at_samples does
  * both for every own block. */
-#define SAMPLE_CHUNK 256
+#define SAMPLE_CHUNK 512
 #define PROXY_DEGREE 24
 #define PROXY_MIN_SAMPLES 32
-#define PROXY_NODES 15 /* the chunk, its halves, quarters and eighths */
+#define PROXY_NODES 31 /* the chunk, its halves, quarters, eighths and sixteenths */
 #define PROXY_TOL 1e-12
 /* A Muller path's dense output is accurate to ~100 tol (its steps keep septic − quintic below
  * 100 tol at mid-step, src/muller.c): the Chebyshev coefficients of its contribution level off
