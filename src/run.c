@@ -385,6 +385,9 @@ struct mft_study {
     double tolerance; /* the Muller tolerance in effect */
     size_t block_asperities; /* in effect */
     size_t asperities;       /* of realization 0 */
+    /* realization 0's surface: built to check it before any folder is made, and kept for its
+     * units (a 10^6-cap surface takes ~1.6 s to generate) */
+    mft_surface *first_surface;
     unloading_spec specs[UNLOADINGS_MAX];
     size_t n_specs, n_loads, n_units;
     unsigned n_real;
@@ -515,10 +518,9 @@ mft_study *mft_study_create(const mft_scenario *sc, const mft_run_options *optio
     if (status == MFT_OK) {
         st->eah_lens = mft_jkr_eah_J(&st->lens);
         /* the first surface is built before any folder is made: a bad surface leaves nothing */
-        mft_surface *surface = build_surface(sc, 0, err);
-        if (surface == NULL) status = err ? err->status : MFT_ERR_INVALID;
-        st->asperities = surface ? mft_surface_count(surface) : 0;
-        mft_surface_free(surface);
+        st->first_surface = build_surface(sc, 0, err);
+        if (st->first_surface == NULL) status = err ? err->status : MFT_ERR_INVALID;
+        st->asperities = st->first_surface ? mft_surface_count(st->first_surface) : 0;
     }
     if (status == MFT_OK && (st->fingerprint = fingerprint_json(sc, st->tolerance,
                                                                 st->block_asperities,
@@ -538,6 +540,7 @@ void mft_study_free(mft_study *st) {
     if (st->lock_fd >= 0) close(st->lock_fd);
     free(st->done);
     free(st->fingerprint);
+    mft_surface_free(st->first_surface);
     free(st);
 }
 
@@ -730,7 +733,8 @@ static mft_status compute_unit(const mft_study *st, size_t unit, const mft_conta
     mft__text surface_csv = {0};
     mft_contact *contact = NULL;
     mft_status status = MFT_OK;
-    mft_surface *surface = build_surface(sc, k, err);
+    mft_surface *own_surface = k == 0 ? NULL : build_surface(sc, k, err);
+    const mft_surface *surface = k == 0 ? st->first_surface : own_surface;
     if (surface == NULL) return err ? err->status : MFT_ERR_INVALID;
     mft__text_append(&b, UNIT_MAGIC, sizeof UNIT_MAGIC);
     put_u64(&b, UNIT_BYTE_ORDER);
@@ -835,7 +839,7 @@ static mft_status compute_unit(const mft_study *st, size_t unit, const mft_conta
 
 done:
     mft_contact_free(contact);
-    mft_surface_free(surface);
+    mft_surface_free(own_surface);
     mft__text_free(&surface_csv);
     if (status != MFT_OK) {
         mft__text_free(&b);
