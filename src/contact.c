@@ -1509,16 +1509,26 @@ static void path_round_fail(const mft_contact *c, path_round *pr, size_t i, mft_
 
 /* Contact i's Muller path on thread t's solver, from its equilibrium at Δ_max to detachment
  * or to the first node below δ̄ = stop_bar: from the table when there is one (integrated if
- * its interpolated nodes were not a path, which no check has met), else integrated. */
-static mft_status solve_path(const mft_contact *c, int t, size_t i, double stop_bar) {
+ * its interpolated nodes were not a path, which no check has met), else integrated. Only its
+ * nodes from *first on are made (a table's, from the last node at or above keep_bar, when that
+ * is in phase A: mft__path_table_path_from). */
+static mft_status solve_path_from(const mft_contact *c, int t, size_t i, double keep_bar,
+                                  double stop_bar, size_t *first) {
     const double K = mft_muller_K(&c->material, c->radius_m[i], c->beta);
     const double d_bar = (c->loading.delta_max_m - c->gap_m[i]) / c->delta0_m[i];
-    if (c->table != NULL &&
-        mft__path_table_path(c->table, c->solvers[t], K, c->a_max_bar[i], d_bar, stop_bar) ==
-            MFT_OK)
+    if (c->table != NULL && mft__path_table_path_from(c->table, c->solvers[t], K,
+                                                      c->a_max_bar[i], d_bar, keep_bar,
+                                                      stop_bar, first) == MFT_OK)
         return MFT_OK;
+    *first = 0;
     return mft__muller_path_solve_until(c->solvers[t], c->material.gent_schultz_n, K,
                                         c->a_max_bar[i], d_bar, c->tol, stop_bar);
+}
+
+/* The whole path (from its start) to stop_bar. */
+static mft_status solve_path(const mft_contact *c, int t, size_t i, double stop_bar) {
+    size_t first;
+    return solve_path_from(c, t, i, INFINITY, stop_bar, &first);
 }
 
 /* The table of this unloading's paths, when its mode asks for one (see mft_paths_mode): for
@@ -1784,12 +1794,12 @@ static void keep_bracket(mft_contact *c, double lo_m, double hi_m, path_round *p
             path_round_count(c, pr, 1);
             continue;
         }
-        mft_status st = solve_path(c, t, i, (lo_m - c->gap_m[i]) / c->delta0_m[i]);
+        const double top = (hi_m - c->gap_m[i]) / c->delta0_m[i];
+        size_t k0;
+        mft_status st = solve_path_from(c, t, i, top, (lo_m - c->gap_m[i]) / c->delta0_m[i], &k0);
         if (st == MFT_OK) {
-            const double top = (hi_m - c->gap_m[i]) / c->delta0_m[i];
             mft__path_view v;
             mft__muller_path_view(c->solvers[t], &v);
-            size_t k0 = 0;
             while (k0 + 1 < v.count && v.d[k0 + 1] >= top) ++k0;
             if (!store_path(c, t, i, c->solvers[t], k0)) st = MFT_ERR_NOMEM;
         }

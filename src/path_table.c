@@ -206,9 +206,11 @@ static double field_at(const mft__path_table *t, const panel *p, size_t f, const
     return sum;
 }
 
-mft_status mft__path_table_path(const mft__path_table *t, mft_muller_path *path, double K,
-                                double a_bar_start, double delta_bar_start, double stop_bar) {
+mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *path, double K,
+                                     double a_bar_start, double delta_bar_start,
+                                     double keep_bar, double stop_bar, size_t *first) {
     double w[(S_DEGREE + 1) * (K_DEGREE + 1)];
+    *first = 0;
     /* tabulated from equilibrium starts: a start that would first stick is not one of them */
     if (!(fabs(delta_bar_start - mft_jkr_equilibrium_delta_bar(a_bar_start)) <=
           START_SLACK * (1.0 + fabs(delta_bar_start))))
@@ -220,28 +222,49 @@ mft_status mft__path_table_path(const mft__path_table *t, mft_muller_path *path,
     if (!mft__muller_path_prepare(path, t->n, K, t->tol, count, &a, &d)) return MFT_ERR_NOMEM;
     const double d_sw = field_at(t, p, 0, w), a_sw = field_at(t, p, 1, w);
     const double d_detach = field_at(t, p, 2, w);
-    a[0] = a_bar_start;
-    d[0] = delta_bar_start;
-    for (size_t m = 0; m < p->nu; ++m) {
-        d[1 + m] = d_sw + p->u[m] * (delta_bar_start - d_sw);
-        /* near the start ā is flat to rounding (q ∝ g^(1/n), g from 0): interpolated, it
-         * could exceed the node before it by an ulp */
-        a[1 + m] = fmin(field_at(t, p, FIELDS_BEFORE_GRID + m, w), a[m]);
-    }
-    a[sw] = a_sw;
-    d[sw] = d_sw;
-    for (size_t m = 0; m < p->nv; ++m) {
-        a[sw + 1 + m] = p->v[m] * a_sw;
-        d[sw + 1 + m] = field_at(t, p, FIELDS_BEFORE_GRID + p->nu + m, w);
-    }
+    /* phase A's nodes: ā on the grid, δ̄ interpolated; the last, detachment */
+    for (size_t m = 0; m < p->nv; ++m) a[sw + 1 + m] = p->v[m] * a_sw;
     a[count - 1] = 0.0;
     d[count - 1] = d_detach;
+    size_t k0 = 0;
+    if (keep_bar <= d_sw) {
+        /* the first node wanted is in phase A: the last one at or above keep_bar, found by
+         * bisection on the interpolated δ̄ (decreasing); the nodes before it are not made */
+        size_t lo = sw, hi = count; /* d[lo] >= keep_bar; every node from hi is below */
+        while (hi - lo > 1) {
+            const size_t mid = lo + (hi - lo) / 2;
+            const double dm = mid + 1 == count
+                                  ? d_detach
+                                  : field_at(t, p, FIELDS_BEFORE_GRID + p->nu + (mid - sw - 1), w);
+            if (dm >= keep_bar)
+                lo = mid;
+            else
+                hi = mid;
+        }
+        k0 = lo;
+        for (size_t k = 0; k < k0; ++k) a[k] = d[k] = NAN;
+    } else {
+        a[0] = a_bar_start;
+        d[0] = delta_bar_start;
+        for (size_t m = 0; m < p->nu; ++m) {
+            d[1 + m] = d_sw + p->u[m] * (delta_bar_start - d_sw);
+            /* near the start ā is flat to rounding (q ∝ g^(1/n), g from 0): interpolated, it
+             * could exceed the node before it by an ulp */
+            a[1 + m] = fmin(field_at(t, p, FIELDS_BEFORE_GRID + m, w), a[m]);
+        }
+    }
+    if (k0 <= sw) {
+        a[sw] = a_sw;
+        d[sw] = d_sw;
+    }
+    for (size_t m = k0 > sw + 1 ? k0 - sw - 1 : 0; m < p->nv; ++m)
+        d[sw + 1 + m] = field_at(t, p, FIELDS_BEFORE_GRID + p->nu + m, w);
     /* a path's nodes: δ̄ decreasing, ā not increasing (strictly in phase A) */
-    for (size_t k = 0; k + 1 < count; ++k)
+    for (size_t k = k0; k + 1 < count; ++k)
         if (!(d[k + 1] < d[k]) || !(a[k + 1] <= a[k]) || (k >= sw && !(a[k + 1] < a[k])))
             return MFT_ERR_NUMERIC;
     size_t kept = count;
-    for (size_t k = 0; k < count; ++k)
+    for (size_t k = k0; k < count; ++k)
         if (d[k] < stop_bar) {
             kept = k + 1;
             break;
@@ -253,7 +276,15 @@ mft_status mft__path_table_path(const mft__path_table *t, mft_muller_path *path,
         s.work_bar = field_at(t, p, 3, w);
     }
     mft__muller_path_finish(path, kept, sw, stopped, &s);
+    *first = k0;
     return MFT_OK;
+}
+
+mft_status mft__path_table_path(const mft__path_table *t, mft_muller_path *path, double K,
+                                double a_bar_start, double delta_bar_start, double stop_bar) {
+    size_t first;
+    return mft__path_table_path_from(t, path, K, a_bar_start, delta_bar_start, INFINITY,
+                                     stop_bar, &first);
 }
 
 /* Checks the table at (s, ln K) against a direct integration: the largest errors so far in
