@@ -61,25 +61,28 @@ struct mft__path_table {
     double s_lo, lk_lo, hs, hk; /* first panel's corner, panel widths */
     size_t ns, nk;              /* panels in s and in ln K */
     int qs, qk;                 /* degrees (0: the range is a point) */
+    double cos_s[S_DEGREE + 1], cos_k[K_DEGREE + 1]; /* cos(πj/q): the Lobatto points */
     size_t refs;                /* reference paths per panel, (qs + 1)(qk + 1) */
     panel *panels;              /* [ik · ns + is] */
 };
 
-/* The j-th of the q + 1 Chebyshev–Lobatto points of [lo, lo + h], increasing. */
-static double lobatto(double lo, double h, int q, int j) {
+/* The j-th of the q + 1 Chebyshev–Lobatto points of [lo, lo + h], increasing, from
+ * cos_q[j] = cos(πj/q) (computed once per table: every synthesised path weighs 13 of them). */
+static double lobatto(double lo, double h, int q, const double *cos_q, int j) {
     if (q == 0) return lo + 0.5 * h;
-    return lo + 0.5 * h * (1.0 - cos(MFT__PI * j / q));
+    return lo + 0.5 * h * (1.0 - cos_q[j]);
 }
 
 /* Barycentric Lagrange weights of x on those points (Berrut & Trefethen 2004, eq. 5.4). */
-static void lagrange_weights(double lo, double h, int q, double x, double *w) {
+static void lagrange_weights(double lo, double h, int q, const double *cos_q, double x,
+                             double *w) {
     if (q == 0) {
         w[0] = 1.0;
         return;
     }
     double sum = 0.0;
     for (int j = 0; j <= q; ++j) {
-        const double dx = x - lobatto(lo, h, q, j);
+        const double dx = x - lobatto(lo, h, q, cos_q, j);
         if (dx == 0.0) {
             for (int k = 0; k <= q; ++k) w[k] = k == j;
             return;
@@ -192,8 +195,8 @@ static const panel *weights_at(const mft__path_table *t, double s, double lk, do
     if (is >= t->ns) is = t->ns - 1;
     if (ik >= t->nk) ik = t->nk - 1;
     double ws[S_DEGREE + 1], wk[K_DEGREE + 1];
-    lagrange_weights(panel_s(t, is), t->hs, t->qs, s, ws);
-    lagrange_weights(panel_lk(t, ik), t->hk, t->qk, lk, wk);
+    lagrange_weights(panel_s(t, is), t->hs, t->qs, t->cos_s, s, ws);
+    lagrange_weights(panel_lk(t, ik), t->hk, t->qk, t->cos_k, lk, wk);
     for (int k = 0; k <= t->qk; ++k)
         for (int l = 0; l <= t->qs; ++l) w[k * (t->qs + 1) + l] = wk[k] * ws[l];
     return panel_at(t, is, ik);
@@ -343,6 +346,8 @@ static mft__path_table *build_once(double n, double lk_lo, double lk_hi, double 
     t->tol = tol;
     t->qs = s_hi - s_lo < POINT_RANGE ? 0 : S_DEGREE;
     t->qk = lk_hi - lk_lo < POINT_RANGE ? 0 : K_DEGREE;
+    for (int j = 0; t->qs > 0 && j <= t->qs; ++j) t->cos_s[j] = cos(MFT__PI * j / t->qs);
+    for (int j = 0; t->qk > 0 && j <= t->qk; ++j) t->cos_k[j] = cos(MFT__PI * j / t->qk);
     t->ns = t->qs == 0 ? 1 : (size_t)ceil((s_hi - s_lo) / hs);
     t->nk = t->qk == 0 ? 1 : (size_t)ceil((lk_hi - lk_lo) / hk);
     /* panels of equal width covering the range exactly */
@@ -380,8 +385,8 @@ static mft__path_table *build_once(double n, double lk_lo, double lk_hi, double 
             const size_t p = (size_t)lj / t->refs, r = (size_t)lj % t->refs;
             const size_t is = p % t->ns, ik = p / t->ns;
             const int k = (int)(r / (size_t)(t->qs + 1)), l = (int)(r % (size_t)(t->qs + 1));
-            const double s = lobatto(panel_s(t, is), t->hs, t->qs, l);
-            const double K = exp(lobatto(panel_lk(t, ik), t->hk, t->qk, k));
+            const double s = lobatto(panel_s(t, is), t->hs, t->qs, t->cos_s, l);
+            const double K = exp(lobatto(panel_lk(t, ik), t->hk, t->qk, t->cos_k, k));
             panel *pn = &t->panels[p];
             if (!tabulate(t, pn, solvers[mft__thread_index()], K, s, tol * REFERENCE_TOLERANCE_FACTOR,
                           pn->values + r, t->refs)) {
@@ -398,12 +403,13 @@ static mft__path_table *build_once(double n, double lk_lo, double lk_hi, double 
         for (long lc = 0; lc < (long)(2 * np); ++lc) {
             const size_t p = (size_t)lc / 2, is = p % t->ns, ik = p / t->ns;
             const int j = lc % 2 == 0 ? 0 : t->qs / 2 - (t->qs > 1);
-            const double s = t->qs == 0 ? panel_s(t, is)
-                                        : 0.5 * (lobatto(panel_s(t, is), t->hs, t->qs, j) +
-                                                 lobatto(panel_s(t, is), t->hs, t->qs, j + 1));
-            const double lk = t->qk == 0 ? panel_lk(t, ik)
-                                         : 0.5 * (lobatto(panel_lk(t, ik), t->hk, t->qk, 0) +
-                                                  lobatto(panel_lk(t, ik), t->hk, t->qk, 1));
+            const double s0 = panel_s(t, is), lk0 = panel_lk(t, ik);
+            const double s = t->qs == 0 ? s0
+                                        : 0.5 * (lobatto(s0, t->hs, t->qs, t->cos_s, j) +
+                                                 lobatto(s0, t->hs, t->qs, t->cos_s, j + 1));
+            const double lk = t->qk == 0 ? lk0
+                                         : 0.5 * (lobatto(lk0, t->hk, t->qk, t->cos_k, 0) +
+                                                  lobatto(lk0, t->hk, t->qk, t->cos_k, 1));
             double e[3] = {0.0, 0.0, 0.0};
             mft_muller_path *synthesised = mft_muller_path_create();
             const int ok = synthesised != NULL &&
