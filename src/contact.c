@@ -162,6 +162,21 @@ static void cluster_tree_release(cluster_tree *ct) {
     free(ct->nodes);
 }
 
+/* A block of contacts on their Muller paths as one cluster: the weights W_jk of its contacts in
+ * (g, ln R), and the virtual contacts' paths from the table (visco_cluster_prepare). */
+typedef struct visco_cluster {
+    size_t lo, hi; /* the block's contacts */
+    double w[CLUSTER_V];
+    double g_m[CLUSTER_QE];
+    double delta0_m[CLUSTER_QR], a0_m[CLUSTER_QR], F0_N[CLUSTER_QR];
+    size_t offset[CLUSTER_V], count[CLUSTER_V], switch_index[CLUSTER_V];
+    double K[CLUSTER_V], start_bar[CLUSTER_V], detach_bar[CLUSTER_V];
+    node_store nodes; /* the virtual paths' nodes */
+    double release_lo_m, release_hi_m, detach_hi_m; /* the contacts' and virtual releases */
+    int weights;
+    size_t proxies; /* stretches it stood for on the last unloading (tests) */
+} visco_cluster;
+
 struct mft_contact {
     mft_material material;
     double lens_radius_m;
@@ -218,6 +233,7 @@ struct mft_contact {
     curve_buffer load_curve, unload_curve;
     mft__jkr_table *jkr_table; /* the JKR branch for the curve samples */
     struct cluster_tree *clusters; /* one per thread (clustered sums, sample_partials) */
+    struct visco_cluster *visco_clusters; /* one per thread (the same on Muller paths) */
     unsigned char *clustered;      /* per own block: its samples are summed by clusters */
     double *sample_m;        /* work arrays: sample abscissae ... */
     totals *sample_totals;   /* ... and the totals there */
@@ -274,6 +290,9 @@ void mft_contact_free(mft_contact *c) {
     free(c->jkr_table);
     for (int t = 0; c->clusters && t < c->threads; ++t) cluster_tree_release(&c->clusters[t]);
     free(c->clusters);
+    for (int t = 0; c->visco_clusters && t < c->threads; ++t)
+        for (int k = 0; k < 2; ++k) free(c->visco_clusters[t].nodes.v[k]);
+    free(c->visco_clusters);
     free(c->clustered);
     free(c->sample_totals);
     free(c->partials);
@@ -365,8 +384,9 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     c->jkr_table = malloc(sizeof *c->jkr_table);
     if (c->jkr_table != NULL) mft__jkr_table_init(c->jkr_table);
     c->clusters = calloc((size_t)c->threads, sizeof *c->clusters);
+    c->visco_clusters = calloc((size_t)c->threads, sizeof *c->visco_clusters);
     c->clustered = calloc(c->block_end - c->block_first + 1, 1);
-    int clusters_ok = c->clusters != NULL && c->clustered != NULL;
+    int clusters_ok = c->clusters != NULL && c->visco_clusters != NULL && c->clustered != NULL;
     for (int t = 0; clusters_ok && t < c->threads; ++t)
         clusters_ok = cluster_tree_alloc(&c->clusters[t], c->block_size);
     /* the widest block vector: 4 totals per sample (or zoom point), or one value per block */
@@ -822,24 +842,34 @@ static void cluster_keys(const mft_contact *c, enum branch b, size_t lo, size_t 
     if (b != BRANCH_LOADING) qsort(keys, hi - lo, sizeof *keys, compare_key);
 }
 
-/* Whether block [lo, hi) is worth clustering on branch b at samples xs[0 .. m); its range of
- * radii into r_lo, r_hi. */
-static int cluster_worth(const mft_contact *c, enum branch b, size_t lo, size_t hi,
-                         const double *xs, size_t m, double *r_lo, double *r_hi) {
-    if (b == BRANCH_VISCOELASTIC || c->direct_samples || hi - lo < 2 * CLUSTER_LEAF) return 0;
-    double e_lo = INFINITY, e_hi = -INFINITY;
+/* Whether the radii of asperities [lo, hi) fit the interpolation in ln R (clusters): their
+ * range into r_lo, r_hi. */
+static int radii_clusterable(const mft_contact *c, size_t lo, size_t hi, double *r_lo,
+                             double *r_hi) {
     *r_lo = INFINITY;
     *r_hi = 0.0;
     for (size_t i = lo; i < hi; ++i) {
-        const double e = b == BRANCH_LOADING ? c->gap_m[i] : c->release_m[i];
-        e_lo = fmin(e_lo, e);
-        e_hi = fmax(e_hi, e);
         *r_lo = fmin(*r_lo, c->radius_m[i]);
         *r_hi = fmax(*r_hi, c->radius_m[i]);
     }
     /* ρ of the strip |Im t| < CLUSTER_T_SINGULAR for a half-width h: b/h + √((b/h)² + 1) */
     const double half_t = 0.5 * log(*r_hi / *r_lo);
-    if (!(half_t * (CLUSTER_RHO_R - 1.0 / CLUSTER_RHO_R) <= 2.0 * CLUSTER_T_SINGULAR)) return 0;
+    return half_t * (CLUSTER_RHO_R - 1.0 / CLUSTER_RHO_R) <= 2.0 * CLUSTER_T_SINGULAR;
+}
+
+/* Whether block [lo, hi) is worth clustering on branch b at samples xs[0 .. m); its range of
+ * radii into r_lo, r_hi. */
+static int cluster_worth(const mft_contact *c, enum branch b, size_t lo, size_t hi,
+                         const double *xs, size_t m, double *r_lo, double *r_hi) {
+    if (b == BRANCH_VISCOELASTIC || c->direct_samples || hi - lo < 2 * CLUSTER_LEAF ||
+        !radii_clusterable(c, lo, hi, r_lo, r_hi))
+        return 0;
+    double e_lo = INFINITY, e_hi = -INFINITY;
+    for (size_t i = lo; i < hi; ++i) {
+        const double e = b == BRANCH_LOADING ? c->gap_m[i] : c->release_m[i];
+        e_lo = fmin(e_lo, e);
+        e_hi = fmax(e_hi, e);
+    }
     const double reach = e_hi + CLUSTER_REACH * (e_hi - e_lo);
     size_t near = 0;
     for (size_t j = 0; j < m; ++j) near += xs[j] >= e_lo && xs[j] <= reach;
@@ -999,15 +1029,206 @@ static void cluster_at(const mft_contact *c, enum branch b, const cluster_tree *
         walk_contact(c, b, ct->keys[p].index, &w, &x, 1, t);
 }
 
+/* Clustered sums on the viscoelastic branch: a block's contacts as one cluster (no tree), for
+ * stretches of samples where every one of them is still attached, far above their releases.
+ *
+ * A contact's contribution is f(x; g, R): its path depends on its start (g, through
+ * δ̄_s = (Δ_max − g)/δ0) and on K (R), and is evaluated at δ̄ = (x − g)/δ0. The block's sum is
+ * Σ_jk W_jk f(x; g_j, R_k) as on the JKR branches, the virtual contacts' paths interpolated
+ * from the same table as the contacts'. Those paths are smooth in (g, ln R) only piecewise (the
+ * table's panels, the septic dense output: ~100 tol), and the detachment that limits them
+ * moves with both, so besides the a priori tests (every contact attached, the stretch
+ * VISCO_CLUSTER_REACH block widths above every real and virtual release, each virtual path's
+ * detachment outside the Bernstein ellipse of its proxy) the cluster's sum is checked at the
+ * stretch's end nearest the releases against its contacts' own, to the proxies' tolerance.
+ * Below such stretches the contacts go one by one, as without clusters. */
+#define VISCO_CLUSTER_REACH 4.0
+
+/* Appends n nodes (a[k], d[k]) to st (grown as needed): their offset into *at, or 0 when out
+ * of memory. */
+static int node_store_append(node_store *st, const double *a, const double *d, size_t n,
+                             size_t *at) {
+    if (st->count + n > st->capacity) {
+        size_t cap = st->capacity ? st->capacity : 4096;
+        while (cap < st->count + n) cap *= 2;
+        for (int k = 0; k < 2; ++k) {
+            double *grown = realloc(st->v[k], cap * sizeof(double));
+            if (grown == NULL) return 0;
+            st->v[k] = grown;
+        }
+        st->capacity = cap;
+    }
+    memcpy(st->v[0] + st->count, a, n * sizeof(double));
+    memcpy(st->v[1] + st->count, d, n * sizeof(double));
+    *at = st->count;
+    st->count += n;
+    return 1;
+}
+
+static mft__path_view visco_cluster_view(const mft_contact *c, const visco_cluster *vc, int v) {
+    const size_t o = vc->offset[v];
+    return (mft__path_view){vc->count[v], vc->switch_index[v], vc->nodes.v[0] + o,
+                            vc->nodes.v[1] + o,
+                            mft__muller_law_make(c->material.gent_schultz_n, vc->K[v], c->tol),
+                            0};
+}
+
+/* The cluster of the active asperities [lo, hi) on the last viscoelastic unloading (their
+ * releases known), with thread t's solver, for samples up to x_top: 0 when they are too few,
+ * their radii too spread, no sample is far enough above their releases, or a virtual path
+ * fails. */
+static int visco_cluster_prepare(const mft_contact *c, size_t lo, size_t hi, double x_top,
+                                 int t, visco_cluster *vc) {
+    double r_lo, r_hi;
+    if (c->table == NULL || c->direct_samples || hi - lo < 2 * CLUSTER_LEAF ||
+        !radii_clusterable(c, lo, hi, &r_lo, &r_hi))
+        return 0;
+    double release_hi = -INFINITY;
+    for (size_t i = lo; i < hi; ++i) release_hi = fmax(release_hi, c->release_m[i]);
+    if (!(x_top - release_hi >= VISCO_CLUSTER_REACH * (c->gap_m[hi - 1] - c->gap_m[lo])))
+        return 0; /* (the pull-off's window, among the releases) */
+    double cos_e[CLUSTER_QE], cos_r[CLUSTER_QR], t_pts[CLUSTER_QR];
+    lobatto_cosines(CLUSTER_QE, cos_e);
+    lobatto_cosines(CLUSTER_QR, cos_r);
+    lobatto_on(c->gap_m[lo], c->gap_m[hi - 1], CLUSTER_QE, cos_e, vc->g_m);
+    lobatto_on(log(r_lo), log(r_hi), CLUSTER_QR, cos_r, t_pts);
+    double R[CLUSTER_QR];
+    for (int k = 0; k < CLUSTER_QR; ++k) {
+        R[k] = k == 0 ? r_lo : k + 1 == CLUSTER_QR ? r_hi : exp(t_pts[k]);
+        mft_jkr_scales sc;
+        (void)mft_jkr_scales_compute(R[k], c->material.reduced_modulus_Pa,
+                                     c->material.work_of_adhesion_J_m2, &sc);
+        vc->delta0_m[k] = sc.delta0_m;
+        vc->a0_m[k] = sc.a0_m;
+        vc->F0_N[k] = sc.F0_N;
+    }
+    for (int v = 0; v < CLUSTER_V; ++v) vc->w[v] = 0.0;
+    vc->release_lo_m = INFINITY;
+    vc->release_hi_m = -INFINITY;
+    double le[CLUSTER_QE], lt[CLUSTER_QR];
+    for (size_t i = lo; i < hi; ++i) {
+        lobatto_basis(vc->g_m, CLUSTER_QE, c->gap_m[i], le);
+        lobatto_basis(t_pts, CLUSTER_QR, log(c->radius_m[i]), lt);
+        for (int j = 0; j < CLUSTER_QE; ++j)
+            for (int k = 0; k < CLUSTER_QR; ++k) vc->w[j * CLUSTER_QR + k] += le[j] * lt[k];
+        vc->release_lo_m = fmin(vc->release_lo_m, c->release_m[i]);
+        vc->release_hi_m = fmax(vc->release_hi_m, c->release_m[i]);
+    }
+    vc->weights = 0;
+    for (int v = 0; v < CLUSTER_V; ++v) vc->weights += vc->w[v] != 0.0;
+    if ((size_t)vc->weights >= hi - lo) return 0;
+    vc->nodes.count = 0;
+    vc->detach_hi_m = vc->release_hi_m;
+    mft_muller_path *solver = c->solvers[t];
+    for (int v = 0; v < CLUSTER_V; ++v) {
+        if (vc->w[v] == 0.0) continue;
+        const int j = v / CLUSTER_QR, k = v % CLUSTER_QR;
+        const double d_s = (c->loading.delta_max_m - vc->g_m[j]) / vc->delta0_m[k];
+        const double a_s = mft_jkr_a_bar_from_delta_bar(d_s);
+        vc->K[v] = mft_muller_K(&c->material, R[k], c->beta);
+        vc->start_bar[v] = d_s;
+        /* a virtual start beyond the contacts' (a block's corner in (g, R)) is off the table:
+         * integrated */
+        if (mft__path_table_path(c->table, solver, vc->K[v], a_s, d_s, -INFINITY) != MFT_OK &&
+            mft__muller_path_solve_until(solver, c->material.gent_schultz_n, vc->K[v], a_s, d_s,
+                                         c->tol, -INFINITY) != MFT_OK)
+            return 0;
+        mft__path_view pv;
+        mft__muller_path_view(solver, &pv);
+        if (!node_store_append(&vc->nodes, pv.a, pv.d, pv.count, &vc->offset[v])) return 0;
+        vc->count[v] = pv.count;
+        vc->switch_index[v] = pv.switch_index;
+        vc->detach_bar[v] = mft_muller_path_summary(solver)->delta_bar_detach;
+        vc->detach_hi_m =
+            fmax(vc->detach_hi_m, vc->g_m[j] + vc->detach_bar[v] * vc->delta0_m[k]);
+    }
+    vc->lo = lo;
+    vc->hi = hi;
+    return 1;
+}
+
+/* The cluster's weighted sum at the points x[0 .. count) (monotone), into v (zeroed here). */
+static void visco_cluster_values(const mft_contact *c, const visco_cluster *vc, const double *x,
+                                 int count, totals *v) {
+    for (int q = 0; q < count; ++q) v[q] = (totals){0.0, 0.0, 0.0, 0};
+    for (int vi = 0; vi < CLUSTER_V; ++vi) {
+        const double w = vc->w[vi];
+        if (w == 0.0) continue;
+        const int j = vi / CLUSTER_QR, k = vi % CLUSTER_QR;
+        const mft__path_view pv = visco_cluster_view(c, vc, vi);
+        mft__path_cursor cursor = {0};
+        for (int q = 0; q < count; ++q) {
+            const double d_bar = (x[q] - vc->g_m[j]) / vc->delta0_m[k];
+            const double a_bar = mft__path_view_a_bar_at(&pv, d_bar, &cursor);
+            const double a_m = vc->a0_m[k] * a_bar;
+            v[q].F += w * vc->F0_N[k] * mft_jkr_load_bar(a_bar, d_bar);
+            v[q].A += w * MFT__PI * a_m * a_m;
+            v[q].L += w * 2.0 * MFT__PI * a_m;
+        }
+    }
+}
+
+/* Whether every contact of the cluster is attached at x, VISCO_CLUSTER_REACH block widths above
+ * every real and virtual release. */
+static int visco_cluster_far(const mft_contact *c, const visco_cluster *vc, double x) {
+    const double width = c->gap_m[vc->hi - 1] - c->gap_m[vc->lo];
+    return x > vc->release_hi_m && x - vc->detach_hi_m >= VISCO_CLUSTER_REACH * width;
+}
+
+/* Whether the cluster may stand for its contacts on [x0, x1] (see above); its values at the
+ * Lobatto points pts into v. */
+static int visco_cluster_proxy(const mft_contact *c, visco_cluster *vc, double x0,
+                               double x1, const double *pts, int start_singular,
+                               double tail_tol, const double *last_w, const double *before_w,
+                               totals *v) {
+    const double mid = 0.5 * (x0 + x1), half = 0.5 * fabs(x1 - x0);
+    if (!visco_cluster_far(c, vc, fmin(x0, x1))) return 0;
+    for (int vi = 0; vi < CLUSTER_V; ++vi) {
+        if (vc->w[vi] == 0.0) continue;
+        const int j = vi / CLUSTER_QR, k = vi % CLUSTER_QR;
+        const double d0 = vc->delta0_m[k];
+        const double centre = (mid - vc->g_m[j]) / d0;
+        if (!outside_ellipse(vc->detach_bar[vi], 0.0, centre, half / d0, PROXY_RHO) ||
+            (start_singular &&
+             !outside_ellipse(vc->start_bar[vi], 0.0, centre, half / d0, PROXY_RHO)))
+            return 0;
+    }
+    visco_cluster_values(c, vc, pts, PROXY_DEGREE + 1, v);
+    if (!tail_small(v, last_w, before_w, tail_tol)) return 0;
+    /* the check: at the end nearest the releases, the contacts' own sum */
+    const int q = x0 < x1 ? 0 : PROXY_DEGREE;
+    totals exact = {0.0, 0.0, 0.0, 0};
+    double size[3] = {0.0, 0.0, 0.0};
+    for (size_t i = vc->lo; i < vc->hi; ++i) {
+        walker w = {{0}, path_of(c, i)};
+        totals one = {0.0, 0.0, 0.0, 0};
+        walk_contact(c, BRANCH_VISCOELASTIC, i, &w, &pts[q], 1, &one);
+        exact.F += one.F;
+        exact.A += one.A;
+        exact.L += one.L;
+        size[0] += fabs(one.F);
+        size[1] += one.A;
+        size[2] += one.L;
+    }
+    if (!(fabs(exact.F - v[q].F) <= tail_tol * size[0] &&
+          fabs(exact.A - v[q].A) <= tail_tol * size[1] &&
+          fabs(exact.L - v[q].L) <= tail_tol * size[2]))
+        return 0;
+    vc->proxies += 1;
+    return 1;
+}
+
 /* What cover walks over the samples: contact i (with its walker) or, ct not NULL, a block's
- * cluster tree. */
+ * cluster tree, or, vc not NULL, a block's viscoelastic cluster. */
 typedef struct {
     size_t i;
     walker *w;
     const cluster_tree *ct;
+    visco_cluster *vc; /* its thread's */
 } subject;
 
 static int subject_touches(const chunk_walk *cw, const subject *s, double x) {
+    if (s->vc != NULL) return x > s->vc->release_lo_m;
     return s->ct != NULL ? s->ct->nodes[0].e_lo <= x : in_contact(cw->c, cw->b, s->i, x);
 }
 
@@ -1017,6 +1238,12 @@ static int subject_proxy(const chunk_walk *cw, const subject *s, double x0, doub
                          totals *v, size_t *contacts) {
     const mft_contact *c = cw->c;
     double pts[PROXY_DEGREE + 1];
+    if (s->vc != NULL) {
+        lobatto_points(cw, x0, x1, pts);
+        *contacts = s->vc->hi - s->vc->lo;
+        return visco_cluster_proxy(c, s->vc, x0, x1, pts, cw->start_singular, cw->tail_tol,
+                                   cw->last_w, cw->before_w, v);
+    }
     if (s->ct != NULL) {
         const cluster_node *root = &s->ct->nodes[0];
         const double xn = fmin(x0, x1);
@@ -1043,7 +1270,26 @@ static int subject_proxy(const chunk_walk *cw, const subject *s, double x0, doub
            tail_small(v, cw->last_w, cw->before_w, cw->tail_tol);
 }
 
-static void subject_direct(chunk_walk *cw, const subject *s, size_t ja, size_t jb) {
+static void cover(chunk_walk *cw, const subject *s, size_t ja, size_t jb, int node);
+
+/* Whether a stretch [x0, x1] the subject could not be proxied on is worth splitting for it: for
+ * a viscoelastic cluster only when a part of it is far above the releases (the rest goes to its
+ * contacts from this node on, as they would go without clusters). */
+static int subject_splits(const chunk_walk *cw, const subject *s, double x0, double x1) {
+    return s->vc == NULL || visco_cluster_far(cw->c, s->vc, fmax(x0, x1));
+}
+
+/* The subject on samples [ja, jb) at tree node `node`, not proxied: a contact directly, a
+ * cluster tree by its nodes, a viscoelastic cluster by its contacts (each as cover takes it). */
+static void subject_direct(chunk_walk *cw, const subject *s, size_t ja, size_t jb, int node) {
+    if (s->vc != NULL) {
+        for (size_t i = s->vc->lo; i < s->vc->hi; ++i) {
+            walker w = {{0}, path_of(cw->c, i)};
+            const subject one = {i, &w, NULL, NULL};
+            cover(cw, &one, ja, jb, node);
+        }
+        return;
+    }
     totals *acc = cw->acc + (ja - cw->j0);
     if (s->ct == NULL) {
         walk_contact(cw->c, cw->b, s->i, s->w, cw->xs + ja, jb - ja, acc);
@@ -1070,14 +1316,14 @@ static void cover(chunk_walk *cw, const subject *s, size_t ja, size_t jb, int no
             return;
         }
         const size_t mid = ja + (jb - ja) / 2;
-        if (jb - ja >= 2 * PROXY_MIN_SAMPLES || node == 0) {
+        if ((jb - ja >= 2 * PROXY_MIN_SAMPLES || node == 0) && subject_splits(cw, s, x0, x1)) {
             const int left = 2 * node + 1, right = 2 * node + 2;
             cover(cw, s, ja, mid, mid - ja >= PROXY_MIN_SAMPLES && left < PROXY_NODES ? left : -1);
             cover(cw, s, mid, jb, jb - mid >= PROXY_MIN_SAMPLES && right < PROXY_NODES ? right : -1);
             return;
         }
     }
-    subject_direct(cw, s, ja, jb);
+    subject_direct(cw, s, ja, jb, node);
 }
 
 /* The tree node `node` on samples [ja, jb): its proxied contacts' interpolant at each sample
@@ -1123,9 +1369,9 @@ static void add_proxies(const chunk_walk *cw, size_t ja, size_t jb, int node) {
 }
 
 /* Chunk blk of the samples xs[0 .. m) into own block lb's partials: the block's contacts one by
- * one or, ct not NULL, its cluster tree. */
+ * one or, ct not NULL, its cluster tree, or, vc not NULL, its viscoelastic cluster. */
 static void sum_chunk(const mft_contact *c, enum branch b, const double *xs, size_t m, size_t lb,
-                      size_t blk, const cluster_tree *ct) {
+                      size_t blk, const cluster_tree *ct, visco_cluster *vc) {
     const size_t n = b == BRANCH_LOADING ? c->count : c->active;
     const size_t j0 = blk * SAMPLE_CHUNK;
     const size_t j1 = j0 + SAMPLE_CHUNK < m ? j0 + SAMPLE_CHUNK : m;
@@ -1149,8 +1395,8 @@ static void sum_chunk(const mft_contact *c, enum branch b, const double *xs, siz
         cw.before_w[k] = 2.0 * w * cw.cos_k[k] / PROXY_DEGREE;
     }
     const int tree = j1 - j0 >= PROXY_MIN_SAMPLES && !c->direct_samples ? 0 : -1;
-    if (ct != NULL) {
-        const subject s = {0, NULL, ct};
+    if (ct != NULL || vc != NULL) {
+        const subject s = {0, NULL, ct, vc};
         cover(&cw, &s, j0, j1, tree);
     } else {
         size_t lo, hi;
@@ -1158,7 +1404,7 @@ static void sum_chunk(const mft_contact *c, enum branch b, const double *xs, siz
         for (size_t i = lo; i < hi; ++i) {
             walker w = {{0}, {0}};
             if (b == BRANCH_VISCOELASTIC) w.v = path_of(c, i);
-            const subject s = {i, &w, NULL};
+            const subject s = {i, &w, NULL, NULL};
             cover(&cw, &s, j0, j1, tree);
         }
     }
@@ -1178,18 +1424,27 @@ static void sample_partials(const mft_contact *c, enum branch b, const double *x
         size_t lo, hi;
         double r_lo = 0.0, r_hi = 0.0;
         block_range(c, lb, n, &lo, &hi);
+        const int t = mft__thread_index();
+        if (b == BRANCH_VISCOELASTIC) {
+            visco_cluster *vc = &c->visco_clusters[t];
+            const double x_top = fmax(xs[0], xs[m - 1]);
+            c->clustered[lb] = (unsigned char)visco_cluster_prepare(c, lo, hi, x_top, t, vc);
+            for (size_t blk = 0; c->clustered[lb] && blk < chunks; ++blk)
+                sum_chunk(c, b, xs, m, lb, blk, NULL, vc);
+            continue;
+        }
         c->clustered[lb] = (unsigned char)cluster_worth(c, b, lo, hi, xs, m, &r_lo, &r_hi);
         if (!c->clustered[lb]) continue;
-        cluster_tree *ct = &c->clusters[mft__thread_index()];
+        cluster_tree *ct = &c->clusters[t];
         cluster_prepare(c, b, lo, hi, r_lo, r_hi, ct);
-        for (size_t blk = 0; blk < chunks; ++blk) sum_chunk(c, b, xs, m, lb, blk, ct);
+        for (size_t blk = 0; blk < chunks; ++blk) sum_chunk(c, b, xs, m, lb, blk, ct, NULL);
     }
     /* the others: one task per (block, chunk) */
     const long tasks = blocks * (long)chunks;
 #pragma omp parallel for schedule(dynamic, 1)
     for (long task = 0; task < tasks; ++task) {
         const size_t lb = lb0 + (size_t)task / chunks, blk = (size_t)task % chunks;
-        if (!c->clustered[lb]) sum_chunk(c, b, xs, m, lb, blk, NULL);
+        if (!c->clustered[lb]) sum_chunk(c, b, xs, m, lb, blk, NULL, NULL);
     }
 }
 
@@ -1427,25 +1682,11 @@ static int store_path(mft_contact *c, int t, size_t i, const mft_muller_path *pa
     mft__path_view v;
     mft__muller_path_view(path, &v);
     const size_t n = v.count - k0;
-    node_store *st = &c->stores[t];
-    if (st->count + n > st->capacity) {
-        size_t cap = st->capacity ? st->capacity : 4096;
-        while (cap < st->count + n) cap *= 2;
-        for (int k = 0; k < 2; ++k) {
-            double *grown = realloc(st->v[k], cap * sizeof(double));
-            if (grown == NULL) return 0;
-            st->v[k] = grown;
-        }
-        st->capacity = cap;
-    }
-    memcpy(st->v[0] + st->count, v.a + k0, n * sizeof(double));
-    memcpy(st->v[1] + st->count, v.d + k0, n * sizeof(double));
+    if (!node_store_append(&c->stores[t], v.a + k0, v.d + k0, n, &c->path_offset[i])) return 0;
     c->path_store[i] = t;
-    c->path_offset[i] = st->count;
     c->path_count[i] = n;
     c->path_switch[i] = v.switch_index;
     c->path_base[i] = k0;
-    st->count += n;
     return 1;
 }
 
@@ -1715,6 +1956,12 @@ void mft__contact_sample_directly(mft_contact *c, int direct) { c->direct_sample
 size_t mft__contact_clustered_blocks(const mft_contact *c) {
     size_t k = 0;
     for (size_t lb = 0; lb < own_blocks(c); ++lb) k += c->clustered[lb];
+    return k;
+}
+
+size_t mft__contact_visco_cluster_proxies(const mft_contact *c) {
+    size_t k = 0;
+    for (int t = 0; t < c->threads; ++t) k += c->visco_clusters[t].proxies;
     return k;
 }
 
@@ -2043,6 +2290,7 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
     MFT__RETURN_IF(visco && !mft__is_positive(beta), err, MFT_ERR_RANGE,
                    "contact: beta = %g must be finite and > 0", beta);
     c->unloaded = 0;
+    for (int t = 0; t < c->threads; ++t) c->visco_clusters[t].proxies = 0;
     const enum branch b = visco ? BRANCH_VISCOELASTIC : BRANCH_ELASTIC;
     const double delta_max = c->loading.delta_max_m;
     mft_unloading_result r = {0};

@@ -191,6 +191,8 @@ typedef struct {
 void mft__sort_keys(mft__sort_key *keys, size_t n);
 /* Tests: how many own blocks the last curve summed by clusters (src/contact.c). */
 size_t mft__contact_clustered_blocks(const struct mft_contact *c);
+/* Tests: how many stretches of samples viscoelastic clusters stood for on the last unloading. */
+size_t mft__contact_visco_cluster_proxies(const struct mft_contact *c);
 
 /* ---- figures (src/plot.c) ---- */
 

@@ -973,11 +973,13 @@ static void test_aggregated_sums_against_direct(void **state) {
 
 /* Clustered sums (src/contact.c): on a pattern dense on the scale of the samples, the loading
  * and elastic curves summed by clusters of contacts match the direct sums to 1e-12 of the
- * curve's size, with radii spread as in the paper (100–110 µm), all equal (one radius: the
- * weights in ln R collapse to one point), in blocks of 1024, and not clustered at all when the
- * radii spread too far for the interpolation in ln R (60–120 µm). */
+ * curve's size, and the viscoelastic curve (tabulated paths, a block as one cluster where far
+ * above its releases: used here with blocks of 256) to 1e-12 too (measured: 6e-16); with radii
+ * spread as in the paper (100–110 µm), all equal (one radius: the weights in ln R collapse to
+ * one point), in blocks of 1024 and 256, and not clustered at all when the radii spread too far
+ * for the interpolation in ln R (60–120 µm). */
 static void clustered_case(double radius_min_m, double radius_max_m, size_t block,
-                           int clustered) {
+                           int clustered, int visco_clustered) {
     const mft_surface_spec spec = {MFT_SURFACE_RANDOM, 1.6e-2, 2e7, 40e-6, 2e-6, radius_min_m,
                                    radius_max_m, NULL};
     const double lens_m = 1000.0; /* nearly flat: most caps touch (bench/bench.sh) */
@@ -990,13 +992,15 @@ static void clustered_case(double radius_min_m, double radius_max_m, size_t bloc
     assert_non_null(fast);
     assert_non_null(direct);
     mft__contact_sample_directly(direct, 1);
+    mft_contact_set_paths(fast, MFT_PATHS_TABULATED);
+    mft_contact_set_paths(direct, MFT_PATHS_TABULATED);
     mft_loading_result Lf, Ld;
     assert_int_equal(mft_contact_load(fast, 1.0, &Lf, &err), MFT_OK);
     assert_int_equal(mft_contact_load(direct, 1.0, &Ld, &err), MFT_OK);
     assert_memory_equal(&Lf, &Ld, sizeof Lf);
     assert_true(Lf.contacts_at_max > 3000);
     const size_t loading_clusters = mft__contact_clustered_blocks(fast);
-    int differs[2] = {0, 0};
+    int differs[3] = {0, 0, 0};
     assert_curves_close(mft_contact_loading_curve(fast), mft_contact_loading_curve(direct), 1e-12,
                         &differs[0]);
     mft_unloading_result Uf, Ud;
@@ -1006,11 +1010,26 @@ static void clustered_case(double radius_min_m, double radius_max_m, size_t bloc
     support_assert_rel(Uf.pull_off_N, Ud.pull_off_N, 1e-12, "pull-off");
     assert_curves_close(mft_contact_unloading_curve(fast), mft_contact_unloading_curve(direct),
                         1e-12, &differs[1]);
+    /* the viscoelastic branch, tabulated paths: its blocks as clusters where far above
+     * their releases */
+    const double beta = mft_beta_from_velocity(&PAPER, VELOCITIES[1], V_FACTOR);
+    assert_int_equal(mft_contact_unload(fast, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &Uf, &err),
+                     MFT_OK);
+    const size_t visco_clusters = mft__contact_visco_cluster_proxies(fast);
+    assert_int_equal(mft_contact_unload(direct, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &Ud, &err),
+                     MFT_OK);
+    assert_true(Uf.paths_tabulated && Ud.paths_tabulated);
+    support_assert_rel(Uf.pull_off_N, Ud.pull_off_N, 1e-12, "viscoelastic pull-off");
+    assert_true(Uf.hysteresis_J == Ud.hysteresis_J);
+    assert_curves_close(mft_contact_unloading_curve(fast), mft_contact_unloading_curve(direct),
+                        1e-12, &differs[2]); /* measured: 6e-16 */
     if (clustered) {
         assert_true(loading_clusters > 0 && elastic_clusters > 0);
-        assert_true(differs[0] && differs[1]); /* not the direct sums' bits */
+        assert_true(differs[0] && differs[1] && differs[2]); /* not the direct sums' bits */
+        /* far above a block's releases only: blocks narrow in gap, 256 contacts of 5118 */
+        assert_true(visco_clustered ? visco_clusters > 0 : visco_clusters == 0);
     } else {
-        assert_true(loading_clusters == 0 && elastic_clusters == 0);
+        assert_true(loading_clusters == 0 && elastic_clusters == 0 && visco_clusters == 0);
     }
     mft_contact_free(fast);
     mft_contact_free(direct);
@@ -1019,10 +1038,11 @@ static void clustered_case(double radius_min_m, double radius_max_m, size_t bloc
 
 static void test_clustered_sums_against_direct(void **state) {
     (void)state;
-    clustered_case(100e-6, 110e-6, 0, 1);
-    clustered_case(105e-6, 105e-6, 0, 1);
-    clustered_case(100e-6, 110e-6, 1024, 1);
-    clustered_case(60e-6, 120e-6, 0, 0);
+    clustered_case(100e-6, 110e-6, 0, 1, 0);
+    clustered_case(105e-6, 105e-6, 0, 1, 0);
+    clustered_case(100e-6, 110e-6, 1024, 1, 0);
+    clustered_case(100e-6, 110e-6, 256, 1, 1);
+    clustered_case(60e-6, 120e-6, 0, 0, 0);
 }
 
 static int by_value_then_index(const void *pa, const void *pb) {
