@@ -11,9 +11,10 @@
  *    viscoelastic: Muller's path (mft/muller.h) down to ā = 0, with K_i = [Δγ0/(R_i E*)]^(1/3)/β.
  * Curves are sums of the per-asperity contributions at every sample; on a stretch of samples
  * where a contribution is smooth it enters through its Chebyshev interpolant (within ~1e-12 of
- * it on the JKR branches, ~10 tol on a Muller path), and on the JKR branches a block of contacts
- * dense on the scale of the samples enters through clusters of them, interpolated in their
- * events and radii (within ~1e-12 of the sum: docs/model.md, "Totals"). The pull-off is
+ * it on the JKR branches, ~10 tol on a Muller path), and a block of contacts dense on the scale
+ * of the samples enters through clusters of them, interpolated in their events (or gaps) and
+ * radii (within ~1e-12 of the sum on the JKR branches, checked to ~10 tol on tabulated Muller
+ * paths: docs/model.md, "Totals"). The pull-off is
  * located by minimising the exact total load between samples, not read off the grid (viscoelastic:
  * over a grid resolving every release near the lowest sample, then Brent's method). The hysteresis
  * is the loop area from the per-contact works (closed form on the JKR branch, the Muller path's
