@@ -6,8 +6,10 @@
  * max_load and curve points, then unloads elastically and viscoelastically at the scenario's
  * first velocity (its velocity factor) and prints the seconds of each phase, the mean number
  * of accepted integration steps of a contact's path and the pull-offs.
- * --streamed streams the Muller paths (path budget 0); without it every path is kept (budget
- * SIZE_MAX: ~2.4 kB a contact, 2.3 GB at 10^6 caps), whatever the default would do. For the
+ * --streamed streams the Muller paths (path budget STREAMED_BUDGET: paths beyond ~32000
+ * contacts are streamed, a few blocks of them at a time as with the default budget); without it
+ * every path is kept (budget SIZE_MAX: ~2.4 kB a contact, 2.3 GB at 10^6 caps), whatever the
+ * default would do. For the
  * benchmark's 10^5 caps: bench.sh's scenario (bench/bench.sh), its surface from
  * `build/mft surface b.ini -o s.csv`, then
  *   cmake --build build --target bench_phases && build/bench_phases b.ini s.csv */
@@ -18,6 +20,10 @@
 #include <time.h>
 
 #include "mft/mft.h"
+
+/* 128 MiB: four blocks of 4096 nominal 256-node paths (src/contact.c streams as many blocks at
+ * a time as the budget holds, two a thread at most) */
+#define STREAMED_BUDGET ((size_t)128 << 20)
 
 static double seconds(void) {
     struct timespec t;
@@ -50,8 +56,8 @@ int main(int argc, char **argv) {
     mft_contact *c = mft_contact_create(s, &sc->material, sc->indenter_radius_m,
                                         sc->output.curve_points, &err);
     if (c == NULL) return fail("contact", &err);
-    /* streamed: budget 0; else every path kept, whatever the default budget would do */
-    mft_contact_set_path_budget(c, argc == 4 ? 0 : SIZE_MAX);
+    /* streamed: STREAMED_BUDGET; else every path kept, whatever the default budget would do */
+    mft_contact_set_path_budget(c, argc == 4 ? STREAMED_BUDGET : SIZE_MAX);
     mft_loading_result L;
     mft_unloading_result E, V;
     const double t2 = seconds();

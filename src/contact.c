@@ -388,7 +388,7 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     c->clustered = calloc(c->block_end - c->block_first + 1, 1);
     int clusters_ok = c->clusters != NULL && c->visco_clusters != NULL && c->clustered != NULL;
     for (int t = 0; clusters_ok && t < c->threads; ++t)
-        clusters_ok = cluster_tree_alloc(&c->clusters[t], c->block_size);
+        clusters_ok = cluster_tree_alloc(&c->clusters[t], c->block_size < n ? c->block_size : n);
     /* the widest block vector: 4 totals per sample (or zoom point), or one value per block */
     const size_t points = samples > PULL_OFF_ZOOM + 1 ? samples : PULL_OFF_ZOOM + 1;
     c->vector_width = 4 * points > c->blocks ? 4 * points : c->blocks;
@@ -829,7 +829,8 @@ static void lobatto_basis(const double *p, int q, double x, double *l) {
 #define CLUSTER_T_SINGULAR (0.5 * MFT__PI)
 /* cluster_worth's estimate: the samples within CLUSTER_REACH block widths above the block's
  * events need the tree (about CLUSTER_NODES_AT nodes each); a contact summed alone costs about
- * CONTACT_EVALUATIONS evaluations a curve (measured: 146 on loading, 270 elastic at 10^5). */
+ * CONTACT_EVALUATIONS evaluations a curve (measured: 146 on loading, 270 elastic at 10^5), or
+ * one a sample when there are fewer. */
 #define CLUSTER_REACH 4.0
 #define CLUSTER_NODES_AT 6.0
 #define CONTACT_EVALUATIONS 150.0
@@ -873,8 +874,8 @@ static int cluster_worth(const mft_contact *c, enum branch b, size_t lo, size_t 
     const double reach = e_hi + CLUSTER_REACH * (e_hi - e_lo);
     size_t near = 0;
     for (size_t j = 0; j < m; ++j) near += xs[j] >= e_lo && xs[j] <= reach;
-    return (double)near * CLUSTER_NODES_AT * CLUSTER_V <
-           (double)(hi - lo) * CONTACT_EVALUATIONS;
+    const double alone = m < CONTACT_EVALUATIONS ? (double)m : CONTACT_EVALUATIONS;
+    return (double)near * CLUSTER_NODES_AT * CLUSTER_V < (double)(hi - lo) * alone;
 }
 
 /* Node `id` over keys[lo .. hi) and, below it, its subtree; its weights. */
@@ -949,8 +950,11 @@ static int cluster_separated(const cluster_tree *ct, enum branch b, const cluste
     const double centre = 0.5 * (nd->e_lo + nd->e_hi), half = 0.5 * (nd->e_hi - nd->e_lo);
     if (half == 0.0) return 1; /* one event: the weights are exact */
     if (b == BRANCH_ELASTIC && !outside_ellipse(x, 0.0, centre, half, CLUSTER_RHO_E)) return 0;
-    for (int side = 0; side < 2; ++side) {
-        const double d0 = side ? ct->delta0_hi_m : ct->delta0_lo_m;
+    /* the branch points move with δ0 along rays from x: its extremes and middle */
+    for (int side = 0; side < 3; ++side) {
+        const double d0 = side == 0   ? ct->delta0_lo_m
+                          : side == 1 ? ct->delta0_hi_m
+                                      : 0.5 * (ct->delta0_lo_m + ct->delta0_hi_m);
         if (b == BRANCH_LOADING) {
             if (!outside_ellipse(x - MFT_JKR_D_FIXED_GRIP * d0, 0.0, centre, half, CLUSTER_RHO_E) ||
                 !outside_ellipse(x - JKR_BRANCH_RE * d0, JKR_BRANCH_IM * d0, centre, half,
@@ -1195,7 +1199,9 @@ static int visco_cluster_proxy(const mft_contact *c, visco_cluster *vc, double x
     }
     visco_cluster_values(c, vc, pts, PROXY_DEGREE + 1, v);
     if (!tail_small(v, last_w, before_w, tail_tol)) return 0;
-    /* the check: at the end nearest the releases, the contacts' own sum */
+    /* the check: at the end nearest the releases, where the interpolation in g is worst, the
+     * contacts' own sum (a second point, the middle, cost 1 s more at 10^6 caps: each contact's
+     * evaluation there starts a cursor afresh) */
     const int q = x0 < x1 ? 0 : PROXY_DEGREE;
     totals exact = {0.0, 0.0, 0.0, 0};
     double size[3] = {0.0, 0.0, 0.0};
@@ -1414,6 +1420,7 @@ static void sum_chunk(const mft_contact *c, enum branch b, const double *xs, siz
 
 static void sample_partials(const mft_contact *c, enum branch b, const double *xs, size_t m,
                             size_t lb0, size_t lb1) {
+    if (m == 0) return;
     const size_t chunks = (m + SAMPLE_CHUNK - 1) / SAMPLE_CHUNK;
     const size_t n = b == BRANCH_LOADING ? c->count : c->active;
     const long blocks = (long)(lb1 - lb0);
@@ -1426,9 +1433,11 @@ static void sample_partials(const mft_contact *c, enum branch b, const double *x
         block_range(c, lb, n, &lo, &hi);
         const int t = mft__thread_index();
         if (b == BRANCH_VISCOELASTIC) {
+            /* fewer samples than a proxy's stretch: a cluster could stand for none */
             visco_cluster *vc = &c->visco_clusters[t];
             const double x_top = fmax(xs[0], xs[m - 1]);
-            c->clustered[lb] = (unsigned char)visco_cluster_prepare(c, lo, hi, x_top, t, vc);
+            c->clustered[lb] = (unsigned char)(m >= PROXY_MIN_SAMPLES &&
+                                               visco_cluster_prepare(c, lo, hi, x_top, t, vc));
             for (size_t blk = 0; c->clustered[lb] && blk < chunks; ++blk)
                 sum_chunk(c, b, xs, m, lb, blk, NULL, vc);
             continue;
@@ -2011,7 +2020,11 @@ static void pull_off_window(const double *xs, size_t m, size_t j, double *lo, do
 #define STREAM_BLOCKS_PER_THREAD 2
 
 static void stream_blocks(mft_contact *c, size_t m, path_round *pr, mft_error *err) {
-    const size_t group = (size_t)c->threads * STREAM_BLOCKS_PER_THREAD;
+    /* no more blocks at a time than the path budget holds (one at least: --path-memory 0) */
+    const double block_bytes = (double)c->block_size * PATH_NODES_NOMINAL * 2.0 * sizeof(double);
+    size_t group = (size_t)c->threads * STREAM_BLOCKS_PER_THREAD;
+    if ((double)group * block_bytes > (double)c->path_budget)
+        group = (size_t)fmax(1.0, floor((double)c->path_budget / block_bytes));
     for (size_t lb = 0; lb < own_blocks(c); lb += group) {
         const size_t lb1 = lb + group < own_blocks(c) ? lb + group : own_blocks(c);
         size_t lo, hi, lo_last, hi_last;
