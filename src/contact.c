@@ -779,20 +779,6 @@ static void lobatto_cosines(int q, double *cos_k) {
     for (int k = 0; k < q; ++k) cos_k[k] = cos(MFT__PI * k / (q - 1));
 }
 
-/* The Lagrange basis of the q Lobatto points p at x, into l[0 .. q) (barycentric form, weights
- * (−1)^j halved at the ends; at a point, that point's basis function). */
-static void lobatto_basis(const double *p, int q, double x, double *l) {
-    double den = 0.0;
-    for (int j = 0; j < q; ++j) {
-        if (x == p[j]) {
-            for (int k = 0; k < q; ++k) l[k] = k == j ? 1.0 : 0.0;
-            return;
-        }
-        l[j] = (j & 1 ? -1.0 : 1.0) * (j == 0 || j == q - 1 ? 0.5 : 1.0) / (x - p[j]);
-        den += l[j];
-    }
-    for (int j = 0; j < q; ++j) l[j] /= den;
-}
 
 /* Clustered sums on the JKR branches (loading, elastic unloading).
  *
@@ -892,8 +878,8 @@ static void cluster_build(cluster_tree *ct, int id, size_t lo, size_t hi, const 
     if (hi - lo <= CLUSTER_LEAF) {
         nd->left = nd->right = -1;
         for (size_t p = lo; p < hi; ++p) {
-            lobatto_basis(nd->e, CLUSTER_QE, ct->keys[p].value, le);
-            lobatto_basis(t_pts, CLUSTER_QR, log(radius_m[ct->keys[p].index]), lt);
+            mft__lobatto_basis(nd->e, CLUSTER_QE, ct->keys[p].value, le);
+            mft__lobatto_basis(t_pts, CLUSTER_QR, log(radius_m[ct->keys[p].index]), lt);
             for (int j = 0; j < CLUSTER_QE; ++j)
                 for (int k = 0; k < CLUSTER_QR; ++k) nd->w[j * CLUSTER_QR + k] += le[j] * lt[k];
         }
@@ -906,7 +892,7 @@ static void cluster_build(cluster_tree *ct, int id, size_t lo, size_t hi, const 
         for (int side = 0; side < 2; ++side) {
             const cluster_node *ch = &ct->nodes[side ? nd->right : nd->left];
             for (int q = 0; q < CLUSTER_QE; ++q) {
-                lobatto_basis(nd->e, CLUSTER_QE, ch->e[q], le);
+                mft__lobatto_basis(nd->e, CLUSTER_QE, ch->e[q], le);
                 for (int j = 0; j < CLUSTER_QE; ++j)
                     for (int k = 0; k < CLUSTER_QR; ++k)
                         nd->w[j * CLUSTER_QR + k] += le[j] * ch->w[q * CLUSTER_QR + k];
@@ -1111,8 +1097,8 @@ static int visco_cluster_prepare(const mft_contact *c, size_t lo, size_t hi, dou
     vc->release_hi_m = -INFINITY;
     double le[CLUSTER_QE], lt[CLUSTER_QR];
     for (size_t i = lo; i < hi; ++i) {
-        lobatto_basis(vc->g_m, CLUSTER_QE, c->gap_m[i], le);
-        lobatto_basis(t_pts, CLUSTER_QR, log(c->radius_m[i]), lt);
+        mft__lobatto_basis(vc->g_m, CLUSTER_QE, c->gap_m[i], le);
+        mft__lobatto_basis(t_pts, CLUSTER_QR, log(c->radius_m[i]), lt);
         for (int j = 0; j < CLUSTER_QE; ++j)
             for (int k = 0; k < CLUSTER_QR; ++k) vc->w[j * CLUSTER_QR + k] += le[j] * lt[k];
         vc->release_lo_m = fmin(vc->release_lo_m, c->release_m[i]);

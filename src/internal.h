@@ -134,6 +134,11 @@ void mft__path_table_free(mft__path_table *table);
 /* The paths a table for these ranges integrates when its first checks pass (to weigh it
  * against the integrations it would replace). */
 size_t mft__path_table_paths(double K_lo, double K_hi, double a_lo, double a_hi);
+/* The Lagrange basis of the count Chebyshev–Lobatto points `points` (either order) at x, into
+ * w[0 .. count): the barycentric form, weights (−1)^j halved at the ends (Berrut & Trefethen
+ * 2004, eq. 5.4); at one of the points, that point's basis function. Shared by the path table
+ * and the clustered sums (src/contact.c). */
+void mft__lobatto_basis(const double *points, int count, double x, double *w);
 /* Contact path for K and an equilibrium start (ā_s, δ̄_s) into path, as
  * mft__muller_path_solve_until would give it (stopped at the first node below stop_bar):
  * MFT_ERR_RANGE outside the table's ranges or for a start off the equilibrium. steps in the

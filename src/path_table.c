@@ -73,26 +73,29 @@ static double lobatto(double lo, double h, int q, const double *cos_q, int j) {
     return lo + 0.5 * h * (1.0 - cos_q[j]);
 }
 
-/* Barycentric Lagrange weights of x on those points (Berrut & Trefethen 2004, eq. 5.4). */
+void mft__lobatto_basis(const double *points, int count, double x, double *w) {
+    double sum = 0.0;
+    for (int j = 0; j < count; ++j) {
+        if (x == points[j]) {
+            for (int k = 0; k < count; ++k) w[k] = k == j ? 1.0 : 0.0;
+            return;
+        }
+        w[j] = (j & 1 ? -1.0 : 1.0) * (j == 0 || j == count - 1 ? 0.5 : 1.0) / (x - points[j]);
+        sum += w[j];
+    }
+    for (int j = 0; j < count; ++j) w[j] /= sum;
+}
+
+/* Barycentric Lagrange weights of x on those points. */
 static void lagrange_weights(double lo, double h, int q, const double *cos_q, double x,
                              double *w) {
     if (q == 0) {
         w[0] = 1.0;
         return;
     }
-    double sum = 0.0;
-    for (int j = 0; j <= q; ++j) {
-        const double dx = x - lobatto(lo, h, q, cos_q, j);
-        if (dx == 0.0) {
-            for (int k = 0; k <= q; ++k) w[k] = k == j;
-            return;
-        }
-        double c = j == 0 || j == q ? 0.5 : 1.0;
-        if (j & 1) c = -c;
-        w[j] = c / dx;
-        sum += w[j];
-    }
-    for (int j = 0; j <= q; ++j) w[j] /= sum;
+    double points[S_DEGREE > K_DEGREE ? S_DEGREE + 1 : K_DEGREE + 1];
+    for (int j = 0; j <= q; ++j) points[j] = lobatto(lo, h, q, cos_q, j);
+    mft__lobatto_basis(points, q + 1, x, w);
 }
 
 static size_t fields_of(const panel *p) { return FIELDS_BEFORE_GRID + p->nu + p->nv; }
