@@ -53,7 +53,8 @@
 typedef struct {
     size_t nu, nv;
     double *u, *v;  /* the grids, both decreasing, inside (0, 1) */
-    double *values; /* field f of reference r at values[f * refs + r] */
+    double *values; /* field f of reference r at values[r * fields + f]: a path is synthesised
+                     * a reference at a time over contiguous fields, which vectorises */
 } panel;
 
 struct mft__path_table {
@@ -106,31 +107,31 @@ static void start_of(double s, double *a, double *d) {
     *d = mft_jkr_equilibrium_delta_bar(*a);
 }
 
-/* Integrates the path from s at K and writes its fields on panel p's grid into out (stride
- * apart). The panel's grid must be set. */
+/* Integrates the path from s at K and writes its fields on panel p's grid into out. The
+ * panel's grid must be set. */
 static int tabulate(const mft__path_table *t, const panel *p, mft_muller_path *path, double K,
-                    double s, double tol, double *out, size_t stride) {
+                    double s, double tol, double *out) {
     double a, d, a_sw, d_sw;
     start_of(s, &a, &d);
     if (mft__muller_path_solve_until(path, t->n, K, a, d, tol, -INFINITY) != MFT_OK) return 0;
     if (!mft__muller_path_exact_switch(path, &a_sw, &d_sw)) return 0;
     const mft_muller_summary *sum = mft_muller_path_summary(path);
     out[0] = d_sw;
-    out[stride] = a_sw;
-    out[2 * stride] = sum->delta_bar_detach;
-    out[3 * stride] = sum->work_bar;
+    out[1] = a_sw;
+    out[2] = sum->delta_bar_detach;
+    out[3] = sum->work_bar;
     mft__path_view view;
     mft__muller_path_view(path, &view);
     mft__path_cursor cursor = {0};
     for (size_t m = 0; m < p->nu; ++m)
-        out[(FIELDS_BEFORE_GRID + m) * stride] =
+        out[FIELDS_BEFORE_GRID + m] =
             mft__path_view_a_bar_at(&view, d_sw + p->u[m] * (d - d_sw), &cursor);
     mft__path_cursor cursor_a = {0};
     for (size_t m = 0; m < p->nv; ++m)
-        out[(FIELDS_BEFORE_GRID + p->nu + m) * stride] =
+        out[FIELDS_BEFORE_GRID + p->nu + m] =
             mft__path_view_delta_bar_at_a(&view, p->v[m] * a_sw, &cursor_a);
     for (size_t f = 0; f < FIELDS_BEFORE_GRID + p->nu + p->nv; ++f)
-        if (!isfinite(out[f * stride])) return 0;
+        if (!isfinite(out[f])) return 0;
     return 1;
 }
 
@@ -206,10 +207,26 @@ static const panel *weights_at(const mft__path_table *t, double s, double lk, do
 }
 
 static double field_at(const mft__path_table *t, const panel *p, size_t f, const double *w) {
-    const double *v = p->values + f * t->refs;
+    const size_t nf = fields_of(p);
     double sum = 0.0;
-    for (size_t r = 0; r < t->refs; ++r) sum += w[r] * v[r];
+    for (size_t r = 0; r < t->refs; ++r) sum += w[r] * p->values[r * nf + f];
     return sum;
+}
+
+/* out[i] = field_at(f0 + i) for i < count, the same sums in the same order (the same bits),
+ * accumulated a reference at a time: independent sums over contiguous memory. */
+static void fields_at(const mft__path_table *t, const panel *p, size_t f0, size_t count,
+                      const double *w, double *restrict out) {
+    const size_t nf = fields_of(p);
+    for (size_t i = 0; i < count; ++i) out[i] = 0.0;
+    for (size_t r = 0; r < t->refs; ++r) {
+        const double wr = w[r];
+        const double *restrict row = p->values + r * nf + f0;
+        /* -O2's cost model would not vectorise a loop of unknown length; each out[i] is its own
+         * sum, so vectorising does not reorder any */
+#pragma omp simd
+        for (size_t i = 0; i < count; ++i) out[i] += wr * row[i];
+    }
 }
 
 mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *path, double K,
@@ -252,19 +269,20 @@ mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *
     } else {
         a[0] = a_bar_start;
         d[0] = delta_bar_start;
+        fields_at(t, p, FIELDS_BEFORE_GRID, p->nu, w, a + 1);
         for (size_t m = 0; m < p->nu; ++m) {
             d[1 + m] = d_sw + p->u[m] * (delta_bar_start - d_sw);
             /* near the start ā is flat to rounding (q ∝ g^(1/n), g from 0): interpolated, it
-             * could exceed the node before it by an ulp */
-            a[1 + m] = fmin(field_at(t, p, FIELDS_BEFORE_GRID + m, w), a[m]);
+             * could exceed the node before it by an ulp (fmin's value, not a libm call) */
+            if (!(a[1 + m] < a[m])) a[1 + m] = a[m];
         }
     }
     if (k0 <= sw) {
         a[sw] = a_sw;
         d[sw] = d_sw;
     }
-    for (size_t m = k0 > sw + 1 ? k0 - sw - 1 : 0; m < p->nv; ++m)
-        d[sw + 1 + m] = field_at(t, p, FIELDS_BEFORE_GRID + p->nu + m, w);
+    const size_t m0 = k0 > sw + 1 ? k0 - sw - 1 : 0;
+    fields_at(t, p, FIELDS_BEFORE_GRID + p->nu + m0, p->nv - m0, w, d + sw + 1 + m0);
     /* a path's nodes: δ̄ decreasing, ā not increasing (strictly in phase A) */
     for (size_t k = k0; k + 1 < count; ++k)
         if (!(d[k + 1] < d[k]) || !(a[k + 1] <= a[k]) || (k >= sw && !(a[k + 1] < a[k])))
@@ -301,7 +319,7 @@ static int check_at(const mft__path_table *t, const panel *p, mft_muller_path *d
     double *exact = malloc(nf * sizeof(double));
     if (exact == NULL) return 0;
     const double K = exp(lk);
-    int ok = tabulate(t, p, direct, K, s, t->tol * REFERENCE_TOLERANCE_FACTOR, exact, 1);
+    int ok = tabulate(t, p, direct, K, s, t->tol * REFERENCE_TOLERANCE_FACTOR, exact);
     double w[(S_DEGREE + 1) * (K_DEGREE + 1)];
     double a, d;
     start_of(s, &a, &d);
@@ -392,7 +410,7 @@ static mft__path_table *build_once(double n, double lk_lo, double lk_hi, double 
             const double K = exp(lobatto(panel_lk(t, ik), t->hk, t->qk, t->cos_k, k));
             panel *pn = &t->panels[p];
             if (!tabulate(t, pn, solvers[mft__thread_index()], K, s, tol * REFERENCE_TOLERANCE_FACTOR,
-                          pn->values + r, t->refs)) {
+                          pn->values + r * fields_of(pn))) {
 #pragma omp atomic write
                 failed = 1;
             }
