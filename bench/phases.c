@@ -1,8 +1,10 @@
 /* bench/phases.c: wall time of each phase of one cycle (docs/performance.md, "Where the time
  * goes now").
  *
- * Usage: bench_phases SCENARIO SURFACE.csv [--streamed]
- * Loads the lens on the asperities of SURFACE.csv with the scenario's material, lens, first
+ * Usage: bench_phases SCENARIO (SURFACE.csv | --generate) [--streamed]
+ * Reads the asperities from SURFACE.csv or, with --generate, generates them from the
+ * scenario's [surface] (its seed, realization 0) and times that. Loads the lens on them with
+ * the scenario's material, lens, first
  * max_load and curve points, then unloads elastically and viscoelastically at the scenario's
  * first velocity (its velocity factor) and prints the seconds of each phase, the mean number
  * of accepted integration steps of a contact's path and the pull-offs.
@@ -38,9 +40,10 @@ static int fail(const char *what, const mft_error *err) {
 
 int main(int argc, char **argv) {
     if (argc < 3 || (argc == 4 && strcmp(argv[3], "--streamed") != 0) || argc > 4) {
-        fprintf(stderr, "usage: bench_phases SCENARIO SURFACE.csv [--streamed]\n");
+        fprintf(stderr, "usage: bench_phases SCENARIO (SURFACE.csv | --generate) [--streamed]\n");
         return 2;
     }
+    const int generate = strcmp(argv[2], "--generate") == 0;
     mft_scenario *sc = malloc(sizeof *sc);
     mft_error err = {0};
     if (sc == NULL) return 1;
@@ -49,9 +52,15 @@ int main(int argc, char **argv) {
         fprintf(stderr, "bench_phases: %s: no velocity\n", argv[1]);
         return 1;
     }
+    const mft_surface_spec spec = {sc->surface.kind,          sc->surface.side_m,
+                                   sc->surface.density_m2,    sc->surface.height_mean_m,
+                                   sc->surface.height_sigma_m, sc->surface.radius_min_m,
+                                   sc->surface.radius_max_m,  sc->surface.file};
     const double t0 = seconds();
-    mft_surface *s = mft_surface_read_csv(argv[2], &err);
-    if (s == NULL) return fail(argv[2], &err);
+    mft_surface *s = generate ? mft_surface_generate(&spec, sc->indenter_radius_m,
+                                                     sc->surface.seed, &err)
+                              : mft_surface_read_csv(argv[2], &err);
+    if (s == NULL) return fail(generate ? "generating the surface" : argv[2], &err);
     const double t1 = seconds();
     mft_contact *c = mft_contact_create(s, &sc->material, sc->indenter_radius_m,
                                         sc->output.curve_points, &err);
@@ -72,9 +81,10 @@ int main(int argc, char **argv) {
     if (mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &V, &err) != MFT_OK)
         return fail("viscoelastic unloading", &err);
     const double t5 = seconds();
-    printf("%zu contacts, paths %s: read %.2f s, create %.2f s, loading %.2f s, elastic %.2f s, "
+    printf("%zu contacts, paths %s: %s %.2f s, create %.2f s, loading %.2f s, elastic %.2f s, "
            "viscoelastic %.2f s (%.1f steps a path); pull-offs %.12g N, %.12g N\n",
-           L.contacts_at_max, argc == 4 ? "streamed" : "kept", t1 - t0, t2 - t1, t3 - t2,
+           L.contacts_at_max, argc == 4 ? "streamed" : "kept", generate ? "generate" : "read",
+           t1 - t0, t2 - t1, t3 - t2,
            t4 - t3, t5 - t4, (double)V.integration_steps / (double)L.contacts_at_max,
            E.pull_off_N, V.pull_off_N);
     mft_contact_free(c);
