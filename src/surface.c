@@ -335,13 +335,24 @@ static size_t cell_of(double coord_m, double half_side_m, double cell_m, size_t 
     return (size_t)t;
 }
 
-/* A placed cap as the overlap test reads it, in one place in memory (a 10^6-cap pattern does not
- * fit in the caches: each candidate costs one miss, not one per array), and the next cap of its
- * grid cell. */
+/* A placed cap as the overlap test reads it, in one place in memory, and the next cap of its
+ * grid cell's list. */
 typedef struct {
     double x_m, y_m, base_m;
     size_t next;
 } placed_cap;
+
+/* A grid cell: the first cap placed in it, inline (most cells hold one cap at most, so the test
+ * of a candidate reads three rows of three cells, contiguous, and rarely a cap elsewhere: a
+ * 10^6-cap pattern does not fit in the caches, and a list through the caps cost a dependent
+ * miss a cap), then the list of the others from `more` through placed_cap.next. An empty cell
+ * has base_m < 0. */
+typedef struct {
+    double x_m, y_m, base_m;
+    size_t more;
+} grid_cell;
+
+static int cell_empty(const grid_cell *gc) { return !(gc->base_m >= 0.0); }
 
 /* Cap p overlaps the base of radius b at (x, y). */
 static int overlaps(const placed_cap *p, double x, double y, double b) {
@@ -349,11 +360,25 @@ static int overlaps(const placed_cap *p, double x, double y, double b) {
     return dx * dx + dy * dy < reach * reach;
 }
 
-/* No cap of the cell list from `first` overlaps the base of radius b at (x, y). */
-static int is_clear(const placed_cap *placed, size_t first, double x, double y, double b) {
-    for (size_t q = first; q != CELL_EMPTY; q = placed[q].next)
+/* No cap of grid cell gc overlaps the base of radius b at (x, y). */
+static int is_clear(const placed_cap *placed, const grid_cell *gc, double x, double y,
+                    double b) {
+    if (cell_empty(gc)) return 1;
+    const placed_cap first = {gc->x_m, gc->y_m, gc->base_m, CELL_EMPTY};
+    if (overlaps(&first, x, y, b)) return 0;
+    for (size_t q = gc->more; q != CELL_EMPTY; q = placed[q].next)
         if (overlaps(&placed[q], x, y, b)) return 0;
     return 1;
+}
+
+/* Cap k (already in placed) into grid cell gc. */
+static void cell_add(placed_cap *placed, grid_cell *gc, size_t k) {
+    if (cell_empty(gc)) {
+        *gc = (grid_cell){placed[k].x_m, placed[k].y_m, placed[k].base_m, CELL_EMPTY};
+        return;
+    }
+    placed[k].next = gc->more;
+    gc->more = k;
 }
 
 /* A candidate position drawn ahead of its placement, its cell, and its clearance: the largest
@@ -427,7 +452,16 @@ static int batch_clear(const batch_cells *bc, const placed_cap *placed, size_t c
     return 1;
 }
 
-static double rsa_clearance(const placed_cap *placed, const size_t *head, size_t g,
+/* The clearance d − b_q of the base at (x, y) from cap q, tightened into *clearance; whether it
+ * fell below enough_m (the candidate fits no cap). */
+static int tighten(double x, double y, double qx, double qy, double qb, double enough_m,
+                   double *clearance) {
+    const double dx = x - qx, dy = y - qy;
+    *clearance = fmin(*clearance, sqrt(dx * dx + dy * dy) - qb);
+    return *clearance < enough_m;
+}
+
+static double rsa_clearance(const placed_cap *placed, const grid_cell *cells, size_t g,
                             const rsa_candidate *cd, double enough_m) {
     double clearance = INFINITY;
     size_t x0, x1, y0, y1;
@@ -437,18 +471,40 @@ static double rsa_clearance(const placed_cap *placed, const size_t *head, size_t
         for (size_t jy = y0; jy <= y1; ++jy)
             for (size_t ix = x0; ix <= x1; ++ix) {
                 if ((ix == cd->cx && jy == cd->cy) != (pass == 0)) continue;
-                for (size_t q = head[jy * g + ix]; q != CELL_EMPTY; q = placed[q].next) {
-                    const double dx = cd->x_m - placed[q].x_m, dy = cd->y_m - placed[q].y_m;
-                    clearance = fmin(clearance, sqrt(dx * dx + dy * dy) - placed[q].base_m);
-                    if (clearance < enough_m) return clearance; /* fits no cap */
-                }
+                const grid_cell *gc = &cells[jy * g + ix];
+                if (cell_empty(gc)) continue;
+                if (tighten(cd->x_m, cd->y_m, gc->x_m, gc->y_m, gc->base_m, enough_m,
+                            &clearance))
+                    return clearance; /* fits no cap */
+                for (size_t q = gc->more; q != CELL_EMPTY; q = placed[q].next)
+                    if (tighten(cd->x_m, cd->y_m, placed[q].x_m, placed[q].y_m,
+                                placed[q].base_m, enough_m, &clearance))
+                        return clearance;
             }
     return clearance;
 }
 
+/* Asks for the three rows of cells candidate cd's clearance will read (RSA_PREFETCH candidates
+ * ahead: the misses of several candidates then overlap). */
+#define RSA_PREFETCH 8
+static void rsa_prefetch(const grid_cell *cells, size_t g, const rsa_candidate *cd) {
+#if defined(__GNUC__)
+    size_t x0, x1, y0, y1;
+    around(cd, g, &x0, &x1, &y0, &y1);
+    for (size_t jy = y0; jy <= y1; ++jy) {
+        __builtin_prefetch(&cells[jy * g + x0]);
+        __builtin_prefetch(&cells[jy * g + x1].more);
+    }
+#else
+    (void)cells;
+    (void)g;
+    (void)cd;
+#endif
+}
+
 /* Whether the base b at candidate cd overlaps no cap placed so far: those before its batch told
  * by its clearance (or, within the margin, tested exactly), those from its batch in bc. */
-static int rsa_clear(const placed_cap *placed, const size_t *head, size_t g,
+static int rsa_clear(const placed_cap *placed, const grid_cell *cells, size_t g,
                      const batch_cells *bc, const rsa_candidate *cd, double b, double margin) {
     if (b >= cd->clearance_m + margin) return 0;
     const int tie = b > cd->clearance_m - margin;
@@ -456,7 +512,7 @@ static int rsa_clear(const placed_cap *placed, const size_t *head, size_t g,
     around(cd, g, &x0, &x1, &y0, &y1);
     for (size_t jy = y0; jy <= y1; ++jy)
         for (size_t ix = x0; ix <= x1; ++ix)
-            if (tie ? !is_clear(placed, head[jy * g + ix], cd->x_m, cd->y_m, b)
+            if (tie ? !is_clear(placed, &cells[jy * g + ix], cd->x_m, cd->y_m, b)
                     : !batch_clear(bc, placed, jy * g + ix, cd->x_m, cd->y_m, b))
                 return 0;
     return 1;
@@ -485,7 +541,7 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     placed_cap *placed = malloc(n * sizeof *placed);
     rsa_candidate *batch = malloc(RSA_BATCH * sizeof *batch);
     batch_cells *bc = malloc(sizeof *bc);
-    size_t *head = NULL;
+    grid_cell *cells = NULL;
     if (surf == NULL || base == NULL || placed == NULL || batch == NULL || bc == NULL) goto nomem;
     for (size_t h = 0; h < RSA_BATCH_SLOTS; ++h) bc->cell[h] = CELL_EMPTY;
     bc->used_count = 0;
@@ -525,9 +581,10 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     if (g_real < 1.0) g_real = 1.0;
     const size_t g = (size_t)g_real;
     const double cell = side / g_real;
-    head = malloc(g * g * sizeof *head);
-    if (head == NULL) goto nomem;
-    for (size_t c = 0; c < g * g; ++c) head[c] = CELL_EMPTY;
+    /* aligned to cache lines: a row of three cells then spans two */
+    cells = aligned_alloc(64, (g * g * sizeof *cells + 63) / 64 * 64);
+    if (cells == NULL) goto nomem;
+    for (size_t c = 0; c < g * g; ++c) cells[c] = (grid_cell){0.0, 0.0, -1.0, CELL_EMPTY};
 
     /* step 2: positions, from candidates drawn RSA_BATCH at a time (rsa_clearance) */
     size_t k = 0;
@@ -540,9 +597,12 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
             batch[j].cy = cell_of(batch[j].y_m, half, cell, g);
         }
 #pragma omp parallel for schedule(static) if (n >= RSA_PARALLEL_CAPS)
-        for (long j = 0; j < (long)RSA_BATCH; ++j)
+        for (long j = 0; j < (long)RSA_BATCH; ++j) {
+            if (j + RSA_PREFETCH < (long)RSA_BATCH)
+                rsa_prefetch(cells, g, &batch[j + RSA_PREFETCH]);
             batch[j].clearance_m =
-                rsa_clearance(placed, head, g, &batch[j], b_min - tie_margin * b_max);
+                rsa_clearance(placed, cells, g, &batch[j], b_min - tie_margin * b_max);
+        }
         batch_cells_clear(bc, k);
         for (size_t j = 0; j < RSA_BATCH && k < n; ++j) {
             if (attempts == RSA_MAX_ATTEMPTS) {
@@ -557,20 +617,20 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
             ++attempts;
             const rsa_candidate *cd = &batch[j];
             const double b = base[k];
-            const int clear = rsa_clear(placed, head, g, bc, cd, b, tie_margin * b_max);
+            const int clear = rsa_clear(placed, cells, g, bc, cd, b, tie_margin * b_max);
             if (!clear) continue;
             surf->x_m[k] = cd->x_m;
             surf->y_m[k] = cd->y_m;
             const size_t c = cd->cy * g + cd->cx;
-            placed[k] = (placed_cap){cd->x_m, cd->y_m, b, head[c]};
-            head[c] = k;
+            placed[k] = (placed_cap){cd->x_m, cd->y_m, b, CELL_EMPTY};
+            cell_add(placed, &cells[c], k);
             batch_cells_add(bc, c, k);
             ++k;
             attempts = 0;
         }
     }
     surf->count = n;
-    free(head);
+    free(cells);
     free(bc);
     free(batch);
     free(placed);
@@ -579,7 +639,7 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
 nomem:
     mft__error_set(err, MFT_ERR_NOMEM, "surface: out of memory for %zu random caps", n);
 fail:
-    free(head);
+    free(cells);
     free(bc);
     free(batch);
     free(placed);
