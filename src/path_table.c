@@ -75,16 +75,28 @@ static double lobatto(double lo, double h, int q, const double *cos_q, int j) {
 }
 
 void mft__lobatto_basis(const double *points, int count, double x, double *w) {
-    double sum = 0.0;
+    /* w_j = c_j/(x − p_j) / Σ_k c_k/(x − p_k), multiplied through by Π_k (x − p_k): the
+     * products of the other differences (prefix times suffix) and one division, instead of
+     * 2·count divisions (the bases of a million contacts were 4 % of a cycle). The differences
+     * are in units of the points' span, so that the products stay near 1. */
+    const double unit = count > 1 ? 1.0 / fabs(points[count - 1] - points[0]) : 1.0;
+    double prefix = 1.0;
     for (int j = 0; j < count; ++j) {
         if (x == points[j]) {
             for (int k = 0; k < count; ++k) w[k] = k == j ? 1.0 : 0.0;
             return;
         }
-        w[j] = (j & 1 ? -1.0 : 1.0) * (j == 0 || j == count - 1 ? 0.5 : 1.0) / (x - points[j]);
+        w[j] = (j & 1 ? -prefix : prefix) * (j == 0 || j == count - 1 ? 0.5 : 1.0);
+        prefix *= (x - points[j]) * unit;
+    }
+    double suffix = 1.0, sum = 0.0;
+    for (int j = count - 1; j >= 0; --j) {
+        w[j] *= suffix;
+        suffix *= (x - points[j]) * unit;
         sum += w[j];
     }
-    for (int j = 0; j < count; ++j) w[j] /= sum;
+    const double inv = 1.0 / sum;
+    for (int j = 0; j < count; ++j) w[j] *= inv;
 }
 
 /* Barycentric Lagrange weights of x on those points. */

@@ -241,6 +241,61 @@ static void test_refused(void **state) {
                                       &why));
 }
 
+/* The Lagrange basis on Chebyshev–Lobatto points (the table's and the clusters' interpolation)
+ * against two independent computations: the barycentric formula by divisions,
+ * w_j = c_j/(x − p_j) / Σ_k c_k/(x − p_k), to rounding; and the product form
+ * L_j(x) = Π_{k≠j} (x − p_k)/(p_j − p_k), to the conditioning of the rounded points (the
+ * barycentric weights c_j are those of the exact points: the two differ by about
+ * eps·|offset|/span). For the point counts in use and others, both orders, spans from a
+ * micrometre (gaps) to one (ln R, s), x inside, outside by a tenth of the span, and at the
+ * points themselves. */
+static void test_lobatto_basis(void **state) {
+    (void)state;
+    const int counts[] = {2, 4, 9, 12, 13};
+    const double offsets[] = {2e-5, -9.2, 0.3}, spans[] = {1.5e-6, 0.095, 1.0};
+    for (size_t ic = 0; ic < sizeof counts / sizeof *counts; ++ic)
+        for (size_t is = 0; is < 3; ++is)
+            for (int order = 0; order < 2; ++order) {
+                const int q = counts[ic];
+                double p[13], w[13];
+                for (int j = 0; j < q; ++j) {
+                    const double u = 0.5 * (1.0 - cos(3.14159265358979323846 * j / (q - 1)));
+                    p[j] = offsets[is] + spans[is] * (order ? 1.0 - u : u);
+                }
+                for (int k = 0; k < 40 + q; ++k) {
+                    /* 40 points in and around the span, then each point itself */
+                    const double x = k < 40 ? offsets[is] + spans[is] * spread(-0.1, 1.1, k, 0.2)
+                                            : p[k - 40];
+                    mft__lobatto_basis(p, q, x, w);
+                    double bary[13], bary_sum = 0.0;
+                    for (int j = 0; j < q; ++j) {
+                        bary[j] = (j & 1 ? -1.0 : 1.0) * (j == 0 || j == q - 1 ? 0.5 : 1.0) /
+                                  (x - p[j]);
+                        bary_sum += bary[j];
+                    }
+                    /* rounding, relative to the sizes the sum of the weights cancels */
+                    double size = 0.0;
+                    for (int j = 0; j < q; ++j) size += fabs(w[j]);
+                    const double cond = 1.0 + fabs(offsets[is]) / spans[is];
+                    double sum = 0.0;
+                    for (int j = 0; j < q; ++j) {
+                        double l = 1.0;
+                        for (int m = 0; m < q; ++m)
+                            if (m != j) l *= (x - p[m]) / (p[j] - p[m]);
+                        const double b = k < 40 ? bary[j] / bary_sum : l;
+                        if (!(fabs(w[j] - b) <= 1e-15 * q * size) ||
+                            !(fabs(w[j] - l) <= 1e-13 * cond * size))
+                            fail_msg("%d points, span %g, x %.17g: w[%d] = %.17g, by divisions "
+                                     "%.17g, product form %.17g", q, spans[is], x, j, w[j], b,
+                                     l);
+                        if (k >= 40) assert_true(w[j] == (j == k - 40 ? 1.0 : 0.0));
+                        sum += w[j];
+                    }
+                    assert_true(fabs(sum - 1.0) <= 1e-15 * size);
+                }
+            }
+}
+
 int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_paper_law_against_direct),
@@ -248,6 +303,7 @@ int main(void) {
         cmocka_unit_test(test_stopped_path_and_threads),
         cmocka_unit_test(test_point_ranges),
         cmocka_unit_test(test_refused),
+        cmocka_unit_test(test_lobatto_basis),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
