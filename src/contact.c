@@ -235,6 +235,7 @@ struct mft_contact {
     struct cluster_tree *clusters; /* one per thread (clustered sums, sample_partials) */
     struct visco_cluster *visco_clusters; /* one per thread (the same on Muller paths) */
     unsigned char *clustered;      /* per own block: its samples are summed by clusters */
+    size_t curve_clustered;        /* own blocks the last JKR curve summed by clusters (tests) */
     double *sample_m;        /* work arrays: sample abscissae ... */
     totals *sample_totals;   /* ... and the totals there */
 };
@@ -814,12 +815,15 @@ static void lobatto_cosines(int q, double *cos_k) {
 #define CLUSTER_RHO_R 40.0
 #define CLUSTER_T_SINGULAR (0.5 * MFT__PI)
 /* cluster_worth's estimate: the samples within CLUSTER_REACH block widths above the block's
- * events need the tree (about CLUSTER_NODES_AT nodes each); a contact summed alone costs about
- * CONTACT_EVALUATIONS evaluations a curve (measured: 146 on loading, 270 elastic at 10^5), or
- * one a sample when there are fewer. */
+ * events need the tree (about CLUSTER_NODES_AT nodes each), and building it costs about
+ * CLUSTER_BUILD evaluations a contact (sorting, the leaves' bases); a contact summed alone
+ * costs about CONTACT_EVALUATIONS evaluations a curve (measured: 146 on loading, 270 elastic at
+ * 10^5), or one a sample above the block's lowest event when there are fewer (the pull-off's
+ * grids: building a tree for each of them cost a third of the elastic unloading at 10^6). */
 #define CLUSTER_REACH 4.0
 #define CLUSTER_NODES_AT 6.0
 #define CONTACT_EVALUATIONS 150.0
+#define CLUSTER_BUILD 3.0
 
 /* The events of asperities [lo, hi) on branch b, into keys, sorted. */
 static void cluster_keys(const mft_contact *c, enum branch b, size_t lo, size_t hi,
@@ -858,10 +862,16 @@ static int cluster_worth(const mft_contact *c, enum branch b, size_t lo, size_t 
         e_hi = fmax(e_hi, e);
     }
     const double reach = e_hi + CLUSTER_REACH * (e_hi - e_lo);
-    size_t near = 0;
-    for (size_t j = 0; j < m; ++j) near += xs[j] >= e_lo && xs[j] <= reach;
-    const double alone = m < CONTACT_EVALUATIONS ? (double)m : CONTACT_EVALUATIONS;
-    return (double)near * CLUSTER_NODES_AT * CLUSTER_V < (double)(hi - lo) * alone;
+    size_t near = 0, above = 0;
+    for (size_t j = 0; j < m; ++j) {
+        near += xs[j] >= e_lo && xs[j] <= reach;
+        above += xs[j] > e_lo;
+    }
+    /* alone, a contact costs an evaluation a sample it is in contact at (up to
+     * CONTACT_EVALUATIONS): at most one a sample above the block's lowest event */
+    const double alone = above < CONTACT_EVALUATIONS ? (double)above : CONTACT_EVALUATIONS;
+    return (double)near * CLUSTER_NODES_AT * CLUSTER_V + (double)(hi - lo) * CLUSTER_BUILD <
+           (double)(hi - lo) * alone;
 }
 
 /* Node `id` over keys[lo .. hi) and, below it, its subtree; its weights. */
@@ -1443,6 +1453,13 @@ static void sample_partials(const mft_contact *c, enum branch b, const double *x
     }
 }
 
+/* Own blocks the last sampling summed by clusters. */
+static size_t clustered_blocks(const mft_contact *c) {
+    size_t k = 0;
+    for (size_t lb = 0; lb < own_blocks(c); ++lb) k += c->clustered[lb];
+    return k;
+}
+
 static void sample_sums(const mft_contact *c, size_t m, totals *out) {
     sum_blocks(c, c->partials, 4 * m, c->reduced);
     for (size_t j = 0; j < m; ++j) out[j] = totals_from_vector(c->reduced + 4 * j);
@@ -1638,6 +1655,7 @@ mft_status mft_contact_load(mft_contact *c, double max_load_N, mft_loading_resul
     for (size_t j = 0; j < P; ++j)
         c->sample_m[j] = j + 1 == P ? delta_max : delta_max * (double)j / (double)(P - 1);
     totals_at_samples(c, BRANCH_LOADING, c->sample_m, P, c->sample_totals);
+    c->curve_clustered = clustered_blocks(c);
     for (size_t j = 0; j < P; ++j) curve_push(cb, c->sample_m[j], c->sample_totals[j]);
     c->loading = r;
     c->loaded = 1;
@@ -1948,11 +1966,7 @@ static double last_release(mft_contact *c) {
 
 void mft__contact_sample_directly(mft_contact *c, int direct) { c->direct_samples = direct; }
 
-size_t mft__contact_clustered_blocks(const mft_contact *c) {
-    size_t k = 0;
-    for (size_t lb = 0; lb < own_blocks(c); ++lb) k += c->clustered[lb];
-    return k;
-}
+size_t mft__contact_clustered_blocks(const mft_contact *c) { return c->curve_clustered; }
 
 size_t mft__contact_visco_cluster_proxies(const mft_contact *c) {
     size_t k = 0;
@@ -2360,6 +2374,7 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
     if (!sampled) {
         m = unloading_samples(c, delta_end, release_samples);
         totals_at_samples(c, b, c->sample_m, m, c->sample_totals);
+        c->curve_clustered = clustered_blocks(c);
     }
     c->unloaded = 1;
     gsl_error_handler_t *old = gsl_set_error_handler_off();

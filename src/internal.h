@@ -194,7 +194,8 @@ typedef struct {
     size_t index;
 } mft__sort_key;
 void mft__sort_keys(mft__sort_key *keys, size_t n);
-/* Tests: how many own blocks the last curve summed by clusters (src/contact.c). */
+/* Tests: how many own blocks the last loading or elastic curve summed by clusters (not its
+ * pull-off search's grids; src/contact.c). */
 size_t mft__contact_clustered_blocks(const struct mft_contact *c);
 /* Tests: how many stretches of samples viscoelastic clusters stood for on the last unloading. */
 size_t mft__contact_visco_cluster_proxies(const struct mft_contact *c);
