@@ -36,6 +36,15 @@ void mft__error_clear(mft_error *err);
         if (mft__s != MFT_OK) return mft__s; \
     } while (0)
 
+/* A function compiled twice, for AVX2 and for the base instruction set, the one the processor
+ * has chosen when the program loads (GCC's target_clones, on x86-64 GNU/Linux). AVX2 without
+ * FMA: the same operations in the same order, so the same bits either way. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define MFT__AVX2_CLONES __attribute__((target_clones("avx2", "default")))
+#else
+#define MFT__AVX2_CLONES
+#endif
+
 /* π (M_PI is not in strict C11). */
 #define MFT__PI 3.14159265358979323846
 

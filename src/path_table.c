@@ -226,8 +226,9 @@ static double field_at(const mft__path_table *t, const panel *p, size_t f, const
 }
 
 /* out[i] = field_at(f0 + i) for i < count, the same sums in the same order (the same bits),
- * accumulated a reference at a time: independent sums over contiguous memory. */
-static void fields_at(const mft__path_table *t, const panel *p, size_t f0, size_t count,
+ * accumulated a reference at a time: independent sums over contiguous memory (with AVX2 where
+ * the processor has it: a fifth of a 10^6-cap cycle's path synthesis). */
+MFT__AVX2_CLONES static void fields_at(const mft__path_table *t, const panel *p, size_t f0, size_t count,
                       const double *w, double *restrict out) {
     const size_t nf = fields_of(p);
     for (size_t i = 0; i < count; ++i) out[i] = 0.0;
