@@ -450,6 +450,47 @@ static void test_first_crossing_of_max_load(void **state) {
     mft_surface_free(s);
 }
 
+/* A sawtooth with many crossings: under one wide cap (R = 0.5 m, 60 um deep) small ones jump
+ * in 1.8 nm apart, so that each jump-in's drop (8/9 F0) nearly cancels the rise between
+ * jump-ins and a target just under one peak is reached again in 9 to 36 intervals after it.
+ * Δ_max must be in the first interval that reaches the target, however far right the search's
+ * first crossing lands (brute force as in the test above). Searching the candidate ranges
+ * right to left fails it. */
+static void test_first_crossing_in_a_long_sawtooth(void **state) {
+    (void)state;
+    enum { N = 121 };
+    const double lens = 1e3, dh = 1.8e-9; /* the small caps' spacing in height */
+    mft_error err = {0};
+    mft_surface *s = mft_surface_create(N);
+    mft_surface_add(s, 0.0, 0.0, 100e-6, 0.5, &err);
+    for (size_t j = 1; j < N; ++j)
+        mft_surface_add(s, 0.0, 0.0, 40e-6 - (double)(j - 1) * dh, 105e-6, &err);
+    double gap[N];
+    gaps_of(s, lens, gap); /* increasing with the index */
+    mft_contact *c = mft_contact_create(s, &PAPER, lens, 50, &err);
+    int multiple = 0;
+    for (size_t k = 2; k < N; ++k) {
+        const double peak = load_of(s, gap, nextafter(gap[k], 0.0), N);
+        const double target = peak * (1.0 - 1e-9);
+        /* the intervals [g_j, g_j+1) whose load reaches the target (at their right end) */
+        size_t first = SIZE_MAX, crossings = 0;
+        for (size_t j = 0; j + 1 < N; ++j)
+            if (load_of(s, gap, nextafter(gap[j + 1], 0.0), N) >= target) {
+                if (first == SIZE_MAX) first = j;
+                crossings += j == 0 || load_of(s, gap, gap[j], N) < target;
+            }
+        multiple += crossings >= 3;
+        mft_loading_result L;
+        assert_int_equal(mft_contact_load(c, target, &L, &err), MFT_OK);
+        if (!(L.delta_max_m >= gap[first] && L.delta_max_m < gap[first + 1]))
+            fail_msg("k = %zu (%zu crossings): delta_max %.17g, the first interval [%.17g, %.17g)",
+                     k, crossings, L.delta_max_m, gap[first], gap[first + 1]);
+    }
+    assert_true(multiple >= 10);
+    mft_contact_free(c);
+    mft_surface_free(s);
+}
+
 /* With more contacts than curve points the releases are not samples; the elastic pull-off
  * (just before some release) must come out the same as when every release is sampled. */
 static void test_elastic_pull_off_without_release_samples(void **state) {
@@ -1111,6 +1152,7 @@ int main(void) {
         cmocka_unit_test(test_rough_results_converge),
         cmocka_unit_test(test_elastic_pull_off_without_release_samples),
         cmocka_unit_test(test_first_crossing_of_max_load),
+        cmocka_unit_test(test_first_crossing_in_a_long_sawtooth),
         cmocka_unit_test(test_viscoelastic_pull_off_in_the_sawtooth),
         cmocka_unit_test(test_bad_calls),
         cmocka_unit_test(test_unloading_progress_and_stop),
