@@ -1551,6 +1551,29 @@ static size_t first_interval(const mft_contact *c, size_t ja, size_t jb, size_t 
     return left != SIZE_MAX ? left : first_interval(c, m + 1, jb, K, x, target);
 }
 
+/* The first contact interval in 0 .. K − 1 whose load reaches the target, or SIZE_MAX (interval
+ * K ends at x, a known crossing). The first crossing is usually within a few intervals of x, and
+ * a range's bound costs an evaluation of every contact up to its end: bisecting [0, K] from the
+ * top bounded about 2 log2 K ranges ending near K. Here windows of 1, 2, 4, ... intervals going
+ * left from K − 1 tile the range, each bounded once (about log2 K bounds), and those whose bound
+ * reaches the target are searched, leftmost first: the same interval, in half the bounds. */
+#define MAX_WINDOWS 64 /* > log2 of any count of asperities */
+static size_t first_interval_before(const mft_contact *c, size_t K, double x, double target) {
+    size_t lo_w[MAX_WINDOWS], hi_w[MAX_WINDOWS];
+    int windows = 0;
+    for (size_t hi = K, size = 1; hi > 0 && windows < MAX_WINDOWS; size *= 2) {
+        const size_t lo = hi > size ? hi - size : 0; /* the window [lo, hi − 1] */
+        lo_w[windows] = lo;
+        hi_w[windows++] = hi - 1;
+        hi = lo;
+    }
+    for (int w = windows - 1; w >= 0; --w) {
+        const size_t k = first_interval(c, lo_w[w], hi_w[w], K, x, target);
+        if (k != SIZE_MAX) return k;
+    }
+    return SIZE_MAX;
+}
+
 /* First Δ where the equilibrium load reaches target_N.
  *
  * F(Δ) increases between contact events and steps down by 8/9 F0_i when asperity i jumps in
@@ -1585,8 +1608,8 @@ static mft_status first_approach_at_load(const mft_contact *c, double target_N, 
         goto done;
     }
     const size_t K = last_touching(c, x);
-    size_t k = first_interval(c, 0, K, K, x, target_N);
-    if (k == SIZE_MAX) k = K; /* the crossing at x itself (reached at its interval's end) */
+    size_t k = first_interval_before(c, K, x, target_N);
+    if (k == SIZE_MAX) k = K; /* in x's own interval (reached at its end, x, at the latest) */
     /* the crossing inside interval k, with its contacts 0..k */
     load_target lt = {c, k + 1, target_N};
     const double a = c->gap_m[k];
