@@ -173,6 +173,7 @@ typedef struct visco_cluster {
     double K[CLUSTER_V], start_bar[CLUSTER_V], detach_bar[CLUSTER_V];
     node_store nodes; /* the virtual paths' nodes */
     double release_lo_m, release_hi_m, detach_hi_m; /* the contacts' and virtual releases */
+    double checked_m; /* the lowest approach where its check passed on this sampling (+∞) */
     int weights;
     size_t proxies; /* stretches it stood for on the last unloading (tests) */
 } visco_cluster;
@@ -1144,6 +1145,7 @@ static int visco_cluster_prepare(const mft_contact *c, size_t lo, size_t hi, dou
     }
     vc->lo = lo;
     vc->hi = hi;
+    vc->checked_m = INFINITY;
     return 1;
 }
 
@@ -1197,8 +1199,15 @@ static int visco_cluster_proxy(const mft_contact *c, visco_cluster *vc, double x
     if (!tail_small(v, last_w, before_w, tail_tol)) return 0;
     /* the check: at the end nearest the releases, where the interpolation in g is worst, the
      * contacts' own sum (a second point, the middle, cost 1 s more at 10^6 caps: each contact's
-     * evaluation there starts a cursor afresh) */
+     * evaluation there starts a cursor afresh). A stretch wholly above a point where the check
+     * passed is farther from every release, the nearest singularity in g (a contact's
+     * detachment, x − g = δ̄_d δ0, recedes as x rises): it is not checked again (the cluster
+     * walks its samples upwards, cover). */
     const int q = x0 < x1 ? 0 : PROXY_DEGREE;
+    if (pts[q] >= vc->checked_m) {
+        vc->proxies += 1;
+        return 1;
+    }
     totals exact = {0.0, 0.0, 0.0, 0};
     double size[3] = {0.0, 0.0, 0.0};
     for (size_t i = vc->lo; i < vc->hi; ++i) {
@@ -1216,6 +1225,7 @@ static int visco_cluster_proxy(const mft_contact *c, visco_cluster *vc, double x
           fabs(exact.A - v[q].A) <= tail_tol * size[1] &&
           fabs(exact.L - v[q].L) <= tail_tol * size[2]))
         return 0;
+    vc->checked_m = pts[q];
     vc->proxies += 1;
     return 1;
 }
@@ -1320,8 +1330,17 @@ static void cover(chunk_walk *cw, const subject *s, size_t ja, size_t jb, int no
         const size_t mid = ja + (jb - ja) / 2;
         if ((jb - ja >= 2 * PROXY_MIN_SAMPLES || node == 0) && subject_splits(cw, s, x0, x1)) {
             const int left = 2 * node + 1, right = 2 * node + 2;
-            cover(cw, s, ja, mid, mid - ja >= PROXY_MIN_SAMPLES && left < PROXY_NODES ? left : -1);
-            cover(cw, s, mid, jb, jb - mid >= PROXY_MIN_SAMPLES && right < PROXY_NODES ? right : -1);
+            const int l_node = mid - ja >= PROXY_MIN_SAMPLES && left < PROXY_NODES ? left : -1;
+            const int r_node = jb - mid >= PROXY_MIN_SAMPLES && right < PROXY_NODES ? right : -1;
+            /* in sample order (a contact's cursor moves on), a viscoelastic cluster from the
+             * lowest approach up (its checks); a sample's sum is the same either way */
+            if (s->vc != NULL && x1 < x0) {
+                cover(cw, s, mid, jb, r_node);
+                cover(cw, s, ja, mid, l_node);
+            } else {
+                cover(cw, s, ja, mid, l_node);
+                cover(cw, s, mid, jb, r_node);
+            }
             return;
         }
     }
@@ -1434,8 +1453,10 @@ static void sample_partials(const mft_contact *c, enum branch b, const double *x
             const double x_top = fmax(xs[0], xs[m - 1]);
             c->clustered[lb] = (unsigned char)(m >= PROXY_MIN_SAMPLES &&
                                                visco_cluster_prepare(c, lo, hi, x_top, t, vc));
-            for (size_t blk = 0; c->clustered[lb] && blk < chunks; ++blk)
-                sum_chunk(c, b, xs, m, lb, blk, NULL, vc);
+            /* the chunks from the lowest approach up (the cluster's checks, cover) */
+            const int down = xs[m - 1] < xs[0];
+            for (size_t q = 0; c->clustered[lb] && q < chunks; ++q)
+                sum_chunk(c, b, xs, m, lb, down ? chunks - 1 - q : q, NULL, vc);
             continue;
         }
         c->clustered[lb] = (unsigned char)cluster_worth(c, b, lo, hi, xs, m, &r_lo, &r_hi);
