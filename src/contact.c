@@ -227,6 +227,7 @@ struct mft_contact {
     double bracket_lo_m, bracket_hi_m; /* streamed: the approaches the kept nodes cover */
     double *path_work_bar; /* per contact, summed in index order afterwards */
     size_t *path_steps;
+    double *muller_K; /* K_i on the last viscoelastic unloading (a cbrt each: computed once) */
 
     mft_contact_progress_fn progress;
     void *progress_user;
@@ -279,6 +280,7 @@ void mft_contact_free(mft_contact *c) {
     free(c->path_base);
     free(c->scalars);
     free(c->path_work_bar);
+    free(c->muller_K);
     free(c->path_steps);
     for (int t = 0; c->solvers && t < c->threads; ++t) mft_muller_path_free(c->solvers[t]);
     mft__path_table_free(c->table);
@@ -366,6 +368,7 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     c->path_budget = MFT_CONTACT_PATH_BUDGET;
     c->path_work_bar = malloc(n * sizeof(double));
     c->path_steps = malloc(n * sizeof(size_t));
+    c->muller_K = malloc(n * sizeof(double));
 #ifdef _OPENMP
     c->threads = omp_get_max_threads();
 #else
@@ -401,7 +404,7 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     c->scalars = malloc(2 * (mine ? mine : 1) * sizeof(double));
     if (!c->gap_m || !c->radius_m || !c->a0_m || !c->delta0_m || !c->F0_N || !c->a_max_bar ||
         !c->release_m || !c->path_store || !c->path_offset || !c->path_count ||
-        !c->path_switch || !c->path_base || !c->scalars || !c->path_work_bar || !c->path_steps || !solvers_ok || !c->sample_m ||
+        !c->path_switch || !c->path_base || !c->scalars || !c->path_work_bar || !c->path_steps || !c->muller_K || !solvers_ok || !c->sample_m ||
         !c->sample_totals || !c->jkr_table || !clusters_ok || !c->partials || !c->reduced || !c->block_values ||
         !curve_alloc(&c->load_curve, curve_points + 1) ||
         !curve_alloc(&c->unload_curve, curve_points + 2 * releases + 2))
@@ -535,8 +538,7 @@ static double jkr_a_bar(const mft_contact *c, double d_bar) {
 
 /* Contact i's Muller law on the last viscoelastic unloading. */
 static mft__muller_law path_of_law(const mft_contact *c, size_t i) {
-    const double K = mft_muller_K(&c->material, c->radius_m[i], c->beta);
-    return mft__muller_law_make(c->material.gent_schultz_n, K, c->tol);
+    return mft__muller_law_make(c->material.gent_schultz_n, c->muller_K[i], c->tol);
 }
 
 static mft__path_view path_of(const mft_contact *c, size_t i) {
@@ -1751,13 +1753,17 @@ static int store_path(mft_contact *c, int t, size_t i, const mft_muller_path *pa
  * done, reported about every 1 %), a stop asked by the progress callback, the first failure. */
 typedef struct {
     size_t total, report_every, done, next_report;
+    size_t batch; /* paths a thread counts at a time (path_round_batch) */
     int stop;
     size_t failed_at;
     mft_status failed_status;
 } path_round;
 
+#define PROGRESS_BATCH 256
 static path_round path_round_start(size_t total) {
-    return (path_round){total, total / 100 + 1, 0, total / 100 + 1, 0, SIZE_MAX, MFT_OK};
+    const size_t every = total / 100 + 1;
+    const size_t batch = every / 4 < PROGRESS_BATCH ? every / 4 + 1 : PROGRESS_BATCH;
+    return (path_round){total, every, 0, every, batch, 0, SIZE_MAX, MFT_OK};
 }
 
 /* Counts `count` more integrations; whichever thread crosses the next mark reports, one at a
@@ -1783,6 +1789,15 @@ static void path_round_count(mft_contact *c, path_round *pr, size_t count) {
             }
         }
     }
+}
+
+/* One more path done by this thread, of `done` not yet counted: counts them pr->batch at a
+ * time (a counter both threads increment for every path cost 2 % of a 10^6-cap run; a
+ * quarter of the reporting step at most, PROGRESS_BATCH); returns those still to count. */
+static size_t path_round_batch(mft_contact *c, path_round *pr, size_t done) {
+    if (++done < pr->batch) return done;
+    path_round_count(c, pr, done);
+    return 0;
 }
 
 static int path_round_stopping(const path_round *pr) {
@@ -1812,7 +1827,7 @@ static void path_round_fail(const mft_contact *c, path_round *pr, size_t i, mft_
  * is in phase A: mft__path_table_path_from). */
 static mft_status solve_path_from(const mft_contact *c, int t, size_t i, double keep_bar,
                                   double stop_bar, size_t *first) {
-    const double K = mft_muller_K(&c->material, c->radius_m[i], c->beta);
+    const double K = c->muller_K[i];
     const double d_bar = (c->loading.delta_max_m - c->gap_m[i]) / c->delta0_m[i];
     if (c->table != NULL && mft__path_table_path_from(c->table, c->solvers[t], K,
                                                       c->a_max_bar[i], d_bar, keep_bar,
@@ -1874,19 +1889,24 @@ static void take_summary(mft_contact *c, int t, size_t i) {
 /* The whole paths of contacts [lo, hi), in parallel, each kept in its thread's store. */
 static void integrate_paths(mft_contact *c, size_t lo, size_t hi, path_round *pr,
                             mft_error *err) {
-#pragma omp parallel for schedule(dynamic, 4)
-    for (long li = (long)lo; li < (long)hi; ++li) {
-        const size_t i = (size_t)li;
-        const int t = mft__thread_index();
-        if (path_round_stopping(pr)) continue;
-        mft_status st = solve_path(c, t, i, -INFINITY);
-        if (st == MFT_OK && !store_path(c, t, i, c->solvers[t], 0)) st = MFT_ERR_NOMEM;
-        if (st != MFT_OK) {
-            path_round_fail(c, pr, i, st, t, err);
-            continue;
+#pragma omp parallel
+    {
+        size_t done = 0; /* counted PROGRESS_BATCH at a time: one shared counter for both */
+#pragma omp for schedule(dynamic, 4) nowait
+        for (long li = (long)lo; li < (long)hi; ++li) {
+            const size_t i = (size_t)li;
+            const int t = mft__thread_index();
+            if (path_round_stopping(pr)) continue;
+            mft_status st = solve_path(c, t, i, -INFINITY);
+            if (st == MFT_OK && !store_path(c, t, i, c->solvers[t], 0)) st = MFT_ERR_NOMEM;
+            if (st != MFT_OK) {
+                path_round_fail(c, pr, i, st, t, err);
+                continue;
+            }
+            take_summary(c, t, i);
+            done = path_round_batch(c, pr, done);
         }
-        take_summary(c, t, i);
-        path_round_count(c, pr, 1);
+        path_round_count(c, pr, done);
     }
 }
 
@@ -2088,30 +2108,36 @@ static void keep_bracket(mft_contact *c, double lo_m, double hi_m, path_round *p
     size_t lo, hi;
     own_active(c, &lo, &hi);
     for (int t = 0; t < c->threads; ++t) c->stores[t].count = 0;
-#pragma omp parallel for schedule(dynamic, 4)
-    for (long li = (long)lo; li < (long)hi; ++li) {
-        const size_t i = (size_t)li;
-        const int t = mft__thread_index();
-        c->path_count[i] = 0;
-        if (path_round_stopping(pr)) continue;
-        if (!(c->release_m[i] < hi_m)) { /* never evaluated: only Δ > release counts */
-            path_round_count(c, pr, 1);
-            continue;
+#pragma omp parallel
+    {
+        size_t done = 0;
+#pragma omp for schedule(dynamic, 4) nowait
+        for (long li = (long)lo; li < (long)hi; ++li) {
+            const size_t i = (size_t)li;
+            const int t = mft__thread_index();
+            c->path_count[i] = 0;
+            if (path_round_stopping(pr)) continue;
+            if (!(c->release_m[i] < hi_m)) { /* never evaluated: only Δ > release counts */
+                done = path_round_batch(c, pr, done);
+                continue;
+            }
+            const double top = (hi_m - c->gap_m[i]) / c->delta0_m[i];
+            size_t k0;
+            const double bottom = (lo_m - c->gap_m[i]) / c->delta0_m[i];
+            mft_status st = solve_path_from(c, t, i, top, bottom, &k0);
+            if (st == MFT_OK) {
+                mft__path_view v;
+                mft__muller_path_view(c->solvers[t], &v);
+                while (k0 + 1 < v.count && v.d[k0 + 1] >= top) ++k0;
+                if (!store_path(c, t, i, c->solvers[t], k0)) st = MFT_ERR_NOMEM;
+            }
+            if (st != MFT_OK) {
+                path_round_fail(c, pr, i, st, t, err);
+                continue;
+            }
+            done = path_round_batch(c, pr, done);
         }
-        const double top = (hi_m - c->gap_m[i]) / c->delta0_m[i];
-        size_t k0;
-        mft_status st = solve_path_from(c, t, i, top, (lo_m - c->gap_m[i]) / c->delta0_m[i], &k0);
-        if (st == MFT_OK) {
-            mft__path_view v;
-            mft__muller_path_view(c->solvers[t], &v);
-            while (k0 + 1 < v.count && v.d[k0 + 1] >= top) ++k0;
-            if (!store_path(c, t, i, c->solvers[t], k0)) st = MFT_ERR_NOMEM;
-        }
-        if (st != MFT_OK) {
-            path_round_fail(c, pr, i, st, t, err);
-            continue;
-        }
-        path_round_count(c, pr, 1);
+        path_round_count(c, pr, done);
     }
     c->bracket_lo_m = lo_m;
     c->bracket_hi_m = hi_m;
@@ -2369,6 +2395,9 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
         for (int t = 0; t < c->threads; ++t) c->stores[t].count = 0;
         c->beta = beta; /* the paths' law, for their dense output (path_of) */
         c->tol = tol;
+#pragma omp parallel for schedule(static)
+        for (long li = 0; li < (long)c->active; ++li)
+            c->muller_K[li] = mft_muller_K(&c->material, c->radius_m[li], beta);
         MFT__TRY(prepare_table(c, err));
         r.paths_tabulated = c->table != NULL;
         r.reference_paths = c->table_info.reference_paths + c->table_info.checked_paths;
