@@ -32,6 +32,11 @@ endif()
 
 set(MFT_WARNINGS -Wall -Wextra -Wshadow -Wconversion -Wstrict-prototypes
     -Wmissing-prototypes -Wpedantic -Wformat=2 -Wundef)
+if(CMAKE_C_COMPILER_ID MATCHES "Clang")
+  # an `omp simd` loop clang cannot vectorise (under -fsanitize=undefined) is a warning, not a
+  # defect: the loop is correct either way
+  list(APPEND MFT_WARNINGS -Wno-pass-failed)
+endif()
 if(MFT_WERROR)
   list(APPEND MFT_WARNINGS -Werror)
 endif()

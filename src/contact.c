@@ -872,7 +872,8 @@ static int cluster_worth(const mft_contact *c, enum branch b, size_t lo, size_t 
     }
     /* alone, a contact costs an evaluation a sample it is in contact at (up to
      * CONTACT_EVALUATIONS): at most one a sample above the block's lowest event */
-    const double alone = above < CONTACT_EVALUATIONS ? (double)above : CONTACT_EVALUATIONS;
+    const double alone =
+        (double)above < CONTACT_EVALUATIONS ? (double)above : CONTACT_EVALUATIONS;
     return (double)near * CLUSTER_NODES_AT * CLUSTER_V + (double)(hi - lo) * CLUSTER_BUILD <
            (double)(hi - lo) * alone;
 }
@@ -1762,7 +1763,8 @@ typedef struct {
 #define PROGRESS_BATCH 256
 static path_round path_round_start(size_t total) {
     const size_t every = total / 100 + 1;
-    const size_t batch = every / 4 < PROGRESS_BATCH ? every / 4 + 1 : PROGRESS_BATCH;
+    const size_t quarter = every / 4 > 0 ? every / 4 : 1;
+    const size_t batch = quarter < PROGRESS_BATCH ? quarter : PROGRESS_BATCH;
     return (path_round){total, every, 0, every, batch, 0, SIZE_MAX, MFT_OK};
 }
 
@@ -2447,7 +2449,7 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
     if (!sampled) {
         m = unloading_samples(c, delta_end, release_samples);
         totals_at_samples(c, b, c->sample_m, m, c->sample_totals);
-        c->curve_clustered = clustered_blocks(c);
+        if (!visco) c->curve_clustered = clustered_blocks(c);
     }
     c->unloaded = 1;
     gsl_error_handler_t *old = gsl_set_error_handler_off();

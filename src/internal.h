@@ -4,6 +4,7 @@
 
 #include <stdarg.h>
 #include <stddef.h>
+#include <stdlib.h> /* __GLIBC__, for MFT__AVX2_CLONES */
 
 #include "mft/muller.h"
 #include "mft/status.h"
@@ -37,9 +38,11 @@ void mft__error_clear(mft_error *err);
     } while (0)
 
 /* A function compiled twice, for AVX2 and for the base instruction set, the one the processor
- * has chosen when the program loads (GCC's target_clones, on x86-64 GNU/Linux). AVX2 without
- * FMA: the same operations in the same order, so the same bits either way. */
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+ * has chosen when the program loads (GCC's target_clones, on x86-64 with glibc: it needs
+ * ifunc, which musl lacks). AVX2 without FMA: the same operations in the same order, so the
+ * same bits either way. */
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 6 && defined(__x86_64__) && \
+    defined(__GLIBC__)
 #define MFT__AVX2_CLONES __attribute__((target_clones("avx2", "default")))
 #else
 #define MFT__AVX2_CLONES

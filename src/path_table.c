@@ -78,7 +78,8 @@ void mft__lobatto_basis(const double *points, int count, double x, double *w) {
     /* w_j = c_j/(x − p_j) / Σ_k c_k/(x − p_k), multiplied through by Π_k (x − p_k): the
      * products of the other differences (prefix times suffix) and one division, instead of
      * 2·count divisions (the bases of a million contacts were 4 % of a cycle). The differences
-     * are in units of the points' span, so that the products stay near 1. */
+     * are in units of the points' span, so that the products stay near 1: for interpolation,
+     * x within or near the points (far outside, the products overflow). */
     const double unit = count > 1 ? 1.0 / fabs(points[count - 1] - points[0]) : 1.0;
     double prefix = 1.0;
     for (int j = 0; j < count; ++j) {

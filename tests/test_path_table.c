@@ -246,15 +246,16 @@ static void test_refused(void **state) {
  * w_j = c_j/(x − p_j) / Σ_k c_k/(x − p_k), to rounding; and the product form
  * L_j(x) = Π_{k≠j} (x − p_k)/(p_j − p_k), to the conditioning of the rounded points (the
  * barycentric weights c_j are those of the exact points: the two differ by about
- * eps·|offset|/span). For the point counts in use and others, both orders, spans from a
- * micrometre (gaps) to one (ln R, s), x inside, outside by a tenth of the span, and at the
- * points themselves. */
+ * eps·|offset|/span). For the point counts in use and others, both orders, spans from 1e-30
+ * and a micrometre (gaps) to one (ln R, s), x inside, outside by a tenth of the span, and at
+ * the points themselves. */
 static void test_lobatto_basis(void **state) {
     (void)state;
     const int counts[] = {2, 4, 9, 12, 13};
-    const double offsets[] = {2e-5, -9.2, 0.3}, spans[] = {1.5e-6, 0.095, 1.0};
+    /* the last span: unscaled, the products of 12 differences would underflow */
+    const double offsets[] = {2e-5, -9.2, 0.3, 1e-29}, spans[] = {1.5e-6, 0.095, 1.0, 1e-30};
     for (size_t ic = 0; ic < sizeof counts / sizeof *counts; ++ic)
-        for (size_t is = 0; is < 3; ++is)
+        for (size_t is = 0; is < sizeof spans / sizeof *spans; ++is)
             for (int order = 0; order < 2; ++order) {
                 const int q = counts[ic];
                 double p[13], w[13];
@@ -291,7 +292,7 @@ static void test_lobatto_basis(void **state) {
                         if (k >= 40) assert_true(w[j] == (j == k - 40 ? 1.0 : 0.0));
                         sum += w[j];
                     }
-                    assert_true(fabs(sum - 1.0) <= 1e-15 * size);
+                    assert_true(fabs(sum - 1.0) <= 1e-15 * q * size);
                 }
             }
 }
