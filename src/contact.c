@@ -1893,7 +1893,7 @@ static void integrate_paths(mft_contact *c, size_t lo, size_t hi, path_round *pr
                             mft_error *err) {
 #pragma omp parallel
     {
-        size_t done = 0; /* counted PROGRESS_BATCH at a time: one shared counter for both */
+        size_t done = 0; /* counted pr->batch at a time (path_round_batch) */
 #pragma omp for schedule(dynamic, 4) nowait
         for (long li = (long)lo; li < (long)hi; ++li) {
             const size_t i = (size_t)li;
