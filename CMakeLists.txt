@@ -47,7 +47,7 @@ if(MFT_SANITIZE)
 endif()
 
 set(MFT_SOURCES
-  src/status.c src/material.c src/jkr.c src/muller.c src/scenario.c
+  src/status.c src/memory.c src/material.c src/jkr.c src/muller.c src/scenario.c
   src/surface.c src/path_table.c src/contact.c src/output.c src/run.c src/plot.c src/paper.c src/fit.c)
 
 # One object library, two archives: static and shared from the same compiled code.

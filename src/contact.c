@@ -131,7 +131,7 @@ static int radix_sort_keys(sort_key *keys, sort_key *tmp, size_t n) {
 void mft__sort_keys(mft__sort_key *keys, size_t n) {
     int sortable = n > 0; /* finite and >= +0: the radix sort's domain */
     for (size_t i = 0; i < n; ++i) sortable &= isfinite(keys[i].value) && !signbit(keys[i].value);
-    sort_key *tmp = sortable ? malloc(n * sizeof *tmp) : NULL;
+    sort_key *tmp = sortable ? mft__alloc_large(n * sizeof *tmp) : NULL;
     if (tmp == NULL || !radix_sort_keys(keys, tmp, n)) qsort(keys, n, sizeof *keys, compare_key);
     free(tmp);
 }
@@ -186,6 +186,7 @@ struct mft_contact {
     /* asperities sorted by gap (SoA) */
     size_t count;
     double *gap_m, *radius_m, *a0_m, *delta0_m, *F0_N;
+    void *arrays; /* the per-contact arrays' one allocation (contact_arrays_alloc) */
 
     /* summation blocks: all `blocks` of the surface, this part's [block_first, block_end) */
     size_t block_size, blocks, block_first, block_end;
@@ -266,22 +267,8 @@ static void curve_release(curve_buffer *c) {
 
 void mft_contact_free(mft_contact *c) {
     if (c == NULL) return;
-    free(c->gap_m);
-    free(c->radius_m);
-    free(c->a0_m);
-    free(c->delta0_m);
-    free(c->F0_N);
-    free(c->a_max_bar);
-    free(c->release_m);
-    free(c->path_store);
-    free(c->path_offset);
-    free(c->path_count);
-    free(c->path_switch);
-    free(c->path_base);
+    free(c->arrays);
     free(c->scalars);
-    free(c->path_work_bar);
-    free(c->muller_K);
-    free(c->path_steps);
     for (int t = 0; c->solvers && t < c->threads; ++t) mft_muller_path_free(c->solvers[t]);
     mft__path_table_free(c->table);
     for (int t = 0; c->stores && t < c->threads; ++t)
@@ -303,6 +290,36 @@ void mft_contact_free(mft_contact *c) {
     free(c->reduced);
     free(c->block_values);
     free(c);
+}
+
+/* The per-contact arrays, in one large allocation (huge pages: they are gathered at random by
+ * the sorted indices' blocks, and at 10^6 caps their first touch alone took ~20k page faults). */
+static int contact_arrays_alloc(mft_contact *c, size_t n) {
+    enum { ARRAYS = 15 };
+    const size_t size[ARRAYS] = {sizeof(double), sizeof(double), sizeof(double), sizeof(double),
+                                 sizeof(double), sizeof(double), sizeof(double), sizeof(double),
+                                 sizeof(double), sizeof(int),    sizeof(size_t), sizeof(size_t),
+                                 sizeof(size_t), sizeof(size_t), sizeof(size_t)};
+    size_t at[ARRAYS];
+    char *block = mft__alloc_arrays(n, ARRAYS, size, at);
+    if (block == NULL) return 0;
+    c->arrays = block;
+    c->gap_m = (double *)(block + at[0]);
+    c->radius_m = (double *)(block + at[1]);
+    c->a0_m = (double *)(block + at[2]);
+    c->delta0_m = (double *)(block + at[3]);
+    c->F0_N = (double *)(block + at[4]);
+    c->a_max_bar = (double *)(block + at[5]);
+    c->release_m = (double *)(block + at[6]);
+    c->path_work_bar = (double *)(block + at[7]);
+    c->muller_K = (double *)(block + at[8]);
+    c->path_store = (int *)(block + at[9]);
+    c->path_offset = (size_t *)(block + at[10]);
+    c->path_count = (size_t *)(block + at[11]);
+    c->path_switch = (size_t *)(block + at[12]);
+    c->path_base = (size_t *)(block + at[13]);
+    c->path_steps = (size_t *)(block + at[14]);
+    return 1;
 }
 
 static mft_contact *contact_create(const mft_surface *surface, const mft_material *material,
@@ -335,7 +352,7 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
         return NULL;
     }
     mft_contact *c = calloc(1, sizeof *c);
-    sort_key *keys = malloc(n * sizeof *keys);
+    sort_key *keys = mft__alloc_large(n * sizeof *keys);
     if (c == NULL || keys == NULL) goto nomem;
     c->block_size = split != NULL && split->block_asperities > 0 ? split->block_asperities
                                                                   : MFT_CONTACT_BLOCK_ASPERITIES;
@@ -353,22 +370,8 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     c->lens_radius_m = lens_radius_m;
     c->curve_points = curve_points;
     c->count = n;
-    c->gap_m = malloc(n * sizeof(double));
-    c->radius_m = malloc(n * sizeof(double));
-    c->a0_m = malloc(n * sizeof(double));
-    c->delta0_m = malloc(n * sizeof(double));
-    c->F0_N = malloc(n * sizeof(double));
-    c->a_max_bar = malloc(n * sizeof(double));
-    c->release_m = malloc(n * sizeof(double));
-    c->path_store = malloc(n * sizeof(int));
-    c->path_offset = malloc(n * sizeof(size_t));
-    c->path_count = malloc(n * sizeof(size_t));
-    c->path_switch = malloc(n * sizeof(size_t));
-    c->path_base = malloc(n * sizeof(size_t));
+    if (!contact_arrays_alloc(c, n)) goto nomem;
     c->path_budget = MFT_CONTACT_PATH_BUDGET;
-    c->path_work_bar = malloc(n * sizeof(double));
-    c->path_steps = malloc(n * sizeof(size_t));
-    c->muller_K = malloc(n * sizeof(double));
 #ifdef _OPENMP
     c->threads = omp_get_max_threads();
 #else
@@ -398,13 +401,11 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     const size_t points = samples > PULL_OFF_ZOOM + 1 ? samples : PULL_OFF_ZOOM + 1;
     c->vector_width = 4 * points > c->blocks ? 4 * points : c->blocks;
     const size_t mine = c->block_end - c->block_first;
-    c->partials = malloc((mine ? mine : 1) * c->vector_width * sizeof(double));
+    c->partials = mft__alloc_large((mine ? mine : 1) * c->vector_width * sizeof(double));
     c->reduced = malloc(c->vector_width * sizeof(double));
     c->block_values = malloc((mine + 1) * c->blocks * sizeof(double));
     c->scalars = malloc(2 * (mine ? mine : 1) * sizeof(double));
-    if (!c->gap_m || !c->radius_m || !c->a0_m || !c->delta0_m || !c->F0_N || !c->a_max_bar ||
-        !c->release_m || !c->path_store || !c->path_offset || !c->path_count ||
-        !c->path_switch || !c->path_base || !c->scalars || !c->path_work_bar || !c->path_steps || !c->muller_K || !solvers_ok || !c->sample_m ||
+    if (!c->scalars || !solvers_ok || !c->sample_m ||
         !c->sample_totals || !c->jkr_table || !clusters_ok || !c->partials || !c->reduced || !c->block_values ||
         !curve_alloc(&c->load_curve, curve_points + 1) ||
         !curve_alloc(&c->unload_curve, curve_points + 2 * releases + 2))

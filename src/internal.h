@@ -55,6 +55,14 @@ void mft__error_clear(mft_error *err);
  * objects (one Muller solver per thread). In src/contact.c, the module that runs the teams. */
 int mft__thread_index(void);
 
+/* Large arrays (src/memory.c): huge pages where the system has them, released with free.
+ * mft__alloc_large: like malloc, on a 64-byte boundary. mft__alloc_arrays:
+ * one allocation (returned, for free; NULL when out of memory) for `count` arrays of n
+ * elements, those of array k size[k] bytes; array k starts offset[k] bytes into it, on a
+ * 64-byte boundary. */
+void *mft__alloc_large(size_t bytes);
+void *mft__alloc_arrays(size_t n, size_t count, const size_t size[], size_t offset[]);
+
 /* True for a finite, strictly positive double. */
 int mft__is_positive(double x);
 

@@ -46,6 +46,7 @@
 struct mft_surface {
     size_t count, capacity;
     double *x_m, *y_m, *height_m, *radius_m;
+    void *arrays; /* theirs: one allocation (surface_arrays) */
 };
 
 /* Largest number of asperities a generator or a file may produce (memory: 4 doubles each plus
@@ -76,45 +77,46 @@ struct mft_surface {
 
 /* ---- the object --------------------------------------------------------------------------- */
 
+/* Moves the asperities into new arrays of cap entries (one large allocation: huge pages for
+ * the placement's and the contact's random reads); on failure s is untouched. */
+static int surface_arrays(mft_surface *s, size_t cap) {
+    enum { ARRAYS = 4 };
+    const size_t size[ARRAYS] = {sizeof(double), sizeof(double), sizeof(double), sizeof(double)};
+    size_t at[ARRAYS];
+    char *block = mft__alloc_arrays(cap, ARRAYS, size, at);
+    if (block == NULL) return 0;
+    double *const to[ARRAYS] = {(double *)(block + at[0]), (double *)(block + at[1]),
+                                (double *)(block + at[2]), (double *)(block + at[3])};
+    const double *const from[ARRAYS] = {s->x_m, s->y_m, s->height_m, s->radius_m};
+    for (int k = 0; k < ARRAYS && s->count > 0; ++k)
+        memcpy(to[k], from[k], s->count * sizeof(double));
+    free(s->arrays);
+    s->arrays = block;
+    s->x_m = to[0];
+    s->y_m = to[1];
+    s->height_m = to[2];
+    s->radius_m = to[3];
+    s->capacity = cap;
+    return 1;
+}
+
 mft_surface *mft_surface_create(size_t capacity) {
     mft_surface *s = calloc(1, sizeof *s);
     if (s == NULL) return NULL;
-    const size_t cap = capacity ? capacity : 1;
-    if (cap > SIZE_MAX / sizeof(double)) {
+    if (!surface_arrays(s, capacity ? capacity : 1)) {
         free(s);
         return NULL;
     }
-    s->x_m = malloc(cap * sizeof(double));
-    s->y_m = malloc(cap * sizeof(double));
-    s->height_m = malloc(cap * sizeof(double));
-    s->radius_m = malloc(cap * sizeof(double));
-    if (!s->x_m || !s->y_m || !s->height_m || !s->radius_m) {
-        mft_surface_free(s);
-        return NULL;
-    }
-    s->capacity = cap;
     return s;
 }
 
 void mft_surface_free(mft_surface *s) {
     if (s == NULL) return;
-    free(s->x_m);
-    free(s->y_m);
-    free(s->height_m);
-    free(s->radius_m);
+    free(s->arrays);
     free(s);
 }
 
-/* Grows one array to cap doubles; leaves it untouched on failure. */
-static int grow_array(double **a, size_t cap) {
-    double *p = realloc(*a, cap * sizeof **a);
-    if (p == NULL) return 0;
-    *a = p;
-    return 1;
-}
-
-/* Room for at least need asperities (doubling). On failure the capacity is unchanged (some
- * arrays may already be longer, which is harmless). */
+/* Room for at least need asperities (doubling). On failure the capacity is unchanged. */
 static int surface_reserve(mft_surface *s, size_t need) {
     if (need <= s->capacity) return 1;
     size_t cap = s->capacity;
@@ -122,11 +124,7 @@ static int surface_reserve(mft_surface *s, size_t need) {
         if (cap > SIZE_MAX / 2 / sizeof(double)) return 0;
         cap *= 2;
     }
-    if (!grow_array(&s->x_m, cap) || !grow_array(&s->y_m, cap) ||
-        !grow_array(&s->height_m, cap) || !grow_array(&s->radius_m, cap))
-        return 0;
-    s->capacity = cap;
-    return 1;
+    return surface_arrays(s, cap);
 }
 
 mft_status mft_surface_add(mft_surface *s, double x_m, double y_m, double height_m,
@@ -537,8 +535,8 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     }
     const size_t n = (size_t)n_real;
     mft_surface *surf = mft_surface_create(n);
-    double *base = malloc(n * sizeof *base);
-    placed_cap *placed = malloc(n * sizeof *placed);
+    double *base = mft__alloc_large(n * sizeof *base);
+    placed_cap *placed = mft__alloc_large(n * sizeof *placed);
     rsa_candidate *batch = malloc(RSA_BATCH * sizeof *batch);
     batch_cells *bc = malloc(sizeof *bc);
     grid_cell *cells = NULL;
@@ -582,7 +580,7 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     const size_t g = (size_t)g_real;
     const double cell = side / g_real;
     /* aligned to cache lines: a row of three cells then spans two */
-    cells = aligned_alloc(64, (g * g * sizeof *cells + 63) / 64 * 64);
+    cells = mft__alloc_large(g * g * sizeof *cells);
     if (cells == NULL) goto nomem;
     for (size_t c = 0; c < g * g; ++c) cells[c] = (grid_cell){0.0, 0.0, -1.0, CELL_EMPTY};
 

@@ -27,7 +27,7 @@ endfunction()
 # test_contact runs the parts of a split cycle as threads (an in-process stand-in for MPI)
 find_package(Threads REQUIRED)
 
-foreach(name IN ITEMS test_output test_jkr test_muller test_path_table test_scenario test_surface test_contact test_run test_cli
+foreach(name IN ITEMS test_output test_memory test_jkr test_muller test_path_table test_scenario test_surface test_contact test_run test_cli
                      test_bad_input test_extremes test_fit test_fit_cli)
   mft_add_test(${name})
 endforeach()

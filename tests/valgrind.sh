@@ -33,7 +33,7 @@ lane() { for t in "$@"; do [ -x "$build/tests/$t" ] && check "$t" 0 "$build/test
 cd "$src"
 # two lanes for two cores, the longest tests apart
 lane test_contact test_scenario test_jkr test_fit &
-lane test_muller test_extremes test_surface test_run test_path_table test_output &
+lane test_muller test_extremes test_surface test_run test_path_table test_output test_memory &
 wait
 check mft_run_smooth 0 "$build/mft" run examples/paper/smooth.ini -q -o "$out/smooth"
 check mft_run_rough 0 "$build/mft" run examples/paper/sigma5.ini -q -o "$out/rough" \
