@@ -281,15 +281,21 @@ mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *
         k0 = lo;
         for (size_t k = 0; k < k0; ++k) a[k] = d[k] = NAN;
     } else {
+        /* phase D's nodes: δ̄ on the grid, ā interpolated from the last node at or above
+         * keep_bar on (a window's first; the nodes before it are not made) */
         a[0] = a_bar_start;
         d[0] = delta_bar_start;
-        fields_at(t, p, FIELDS_BEFORE_GRID, p->nu, w, a + 1);
-        for (size_t m = 0; m < p->nu; ++m) {
-            d[1 + m] = d_sw + p->u[m] * (delta_bar_start - d_sw);
-            /* near the start ā is flat to rounding (q ∝ g^(1/n), g from 0): interpolated, it
-             * could exceed the node before it by an ulp (fmin's value, not a libm call) */
-            if (!(a[1 + m] < a[m])) a[1 + m] = a[m];
-        }
+        for (size_t m = 0; m < p->nu; ++m) d[1 + m] = d_sw + p->u[m] * (delta_bar_start - d_sw);
+        while (k0 + 1 < sw && d[k0 + 1] >= keep_bar) ++k0;
+        const size_t from = k0 > 0 ? k0 : 1;
+        fields_at(t, p, FIELDS_BEFORE_GRID + from - 1, sw - from, w, a + from);
+        /* near the start ā is flat to rounding (q ∝ g^(1/n), g from 0): interpolated, the
+         * first grid node's could exceed the start's by an ulp (fmin's value, not a libm
+         * call); further on, a node above the one before it is an interpolation gone wrong,
+         * refused by the order check below (at 10^6 caps the first node was the only one
+         * ever raised: the same bits as a running minimum over all) */
+        if (from == 1 && !(a[1] < a[0])) a[1] = a[0];
+        for (size_t k = 0; k < k0; ++k) a[k] = d[k] = NAN;
     }
     if (k0 <= sw) {
         a[sw] = a_sw;

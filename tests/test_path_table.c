@@ -166,15 +166,15 @@ static void test_stopped_path_and_threads(void **state) {
     assert_true(isnan(mft_muller_path_summary(f->table_path)->delta_bar_detach));
     assert_true(isnan(mft_muller_path_summary(f->table_path)->work_bar));
     /* a window of the path (mft__path_table_path_from): from the last node at or above its top
-     * when that is in phase A, the same bits as the whole path's, nothing made before it; a top
-     * above the switch, the whole path */
+     * (in phase D or A), the same bits as the whole path's, nothing made before it; a top above
+     * the start, the whole path */
     assert_int_equal(mft__path_table_path(t2, f->table_path, K, a_s, d_s, -INFINITY), MFT_OK);
     mft__path_view view;
     mft__muller_path_view(f->table_path, &view);
     const size_t sw = view.switch_index;
     assert_true(sw > 2 && sw + 4 < count);
     for (int w = 0; w < 4; ++w) {
-        /* above the start, in phase D (both: the whole path), in phase A, at its last nodes */
+        /* above the start (the whole path), in phase D, in phase A, at its last nodes */
         const double top = w == 0   ? whole_d[0] + 1.0
                            : w == 1 ? 0.5 * (whole_d[1] + whole_d[2])
                            : w == 2 ? 0.5 * (whole_d[sw + 2] + whole_d[sw + 3])
@@ -185,7 +185,7 @@ static void test_stopped_path_and_threads(void **state) {
                                                    w >= 2 ? -INFINITY : stop, &first),
                          MFT_OK);
         const size_t got = mft_muller_path_nodes(f->table_path, &a, &d);
-        if (w < 2) {
+        if (w == 0) {
             assert_int_equal(first, 0);
         } else {
             assert_true(first > 0 && first < got);
