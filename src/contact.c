@@ -1683,9 +1683,13 @@ mft_status mft_contact_load(mft_contact *c, double max_load_N, mft_loading_resul
     r.contact_line_at_max_m = t.L;
     c->active = t.N; /* sorted by gap: the first t.N asperities touch */
     const double P_in = mft_jkr_work_potential_bar(MFT_JKR_A_JUMP_IN);
-    for (size_t lb = 0; lb < own_blocks(c); ++lb) {
+    /* each contact's ā at Δ_max (an inversion to convergence: ~0.1 s at 10^6 caps on one
+     * thread), in parallel; each block's sum in index order, so the same bits */
+    const long blocks = (long)own_blocks(c);
+#pragma omp parallel for schedule(static) if (blocks > 1)
+    for (long lb = 0; lb < blocks; ++lb) {
         size_t lo, hi;
-        block_range(c, lb, c->active, &lo, &hi);
+        block_range(c, (size_t)lb, c->active, &lo, &hi);
         double W = 0.0;
         for (size_t i = lo; i < hi; ++i) {
             const double d_bar = (delta_max - c->gap_m[i]) / c->delta0_m[i];
