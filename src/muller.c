@@ -418,16 +418,19 @@ static double interval_interpolation_error(const mft_muller_path *path, enum pha
     return fabs(quintic - cubic) / (1.0 + fabs(y1));
 }
 
-/* Partial derivatives of g = (3ā² − δ̄)²/(9ā) − 4/9 up to second order. */
+/* Partial derivatives of g = (3ā² − δ̄)²/(9ā) − 4/9 up to second order, from t = 3ā² − δ̄,
+ * ia = 1/ā and ia9 = 1/(9ā) (ā > 0): products instead of a division each (the dense output
+ * computes a node's derivatives at every interval it enters: 26.6 million times in a 10^6-cap
+ * cycle's viscoelastic unloading). */
 typedef struct {
     double a, d, aa, ad, dd;
 } g_partials;
 
-static g_partials g_derivatives(double a, double d) {
-    const double t = 3.0 * a * a - d;
-    return (g_partials){4.0 * t / 3.0 - t * t / (9.0 * a * a), -2.0 * t / (9.0 * a),
-                        8.0 * a - 4.0 * t / (3.0 * a) + 2.0 * t * t / (9.0 * a * a * a),
-                        -4.0 / 3.0 + 2.0 * t / (9.0 * a * a), 2.0 / (9.0 * a)};
+static g_partials g_derivatives(double a, double t, double ia, double ia9) {
+    const double t_ia9 = t * ia9;
+    return (g_partials){(4.0 / 3.0) * t - t * t_ia9 * ia, -2.0 * t_ia9,
+                        8.0 * a - (4.0 / 3.0) * t * ia + 2.0 * t * t_ia9 * ia * ia,
+                        -4.0 / 3.0 + 2.0 * t_ia9 * ia, 2.0 * ia9};
 }
 
 /* First and second derivatives of the path at a node, for the dense output. Where the ODE is
@@ -436,32 +439,40 @@ static g_partials g_derivatives(double a, double d) {
  * along the path q = K g^(1/n) varies slowly, so g_a ā' + g_d = q'/(dq/dg) gives
  *   ā' = −g_d/g_a + ā''/q_a,   ā'' = −(g_aa ā'² + 2 g_ad ā' + g_dd)/g_a   (to O(1/q_a)),
  * well conditioned exactly where the direct formula is not. Phase A is the same with the roles
- * of ā and δ̄ exchanged. The switch is where both estimates have equal error, |∂q/∂ā|² tol ≈ 1. */
+ * of ā and δ̄ exchanged. The switch is where both estimates have equal error, |∂q/∂ā|² tol ≈ 1.
+ * The rate and its partials are rate_q's and rate_p's, with g and its partials computed once
+ * (g_derivatives). */
 static void node_derivatives(const rate_params *law, enum phase ph, double a, double d,
                              double *y1, double *y2, double *y3) {
     *y3 = NAN;
     const double m = law->inv_n;
+    const double t = 3.0 * a * a - d;
     if (ph == PHASE_D) {
-        double q, q_a, q_d;
-        rate_q(law, a, d, &q, &q_a, &q_d);
+        if (!(a > 0.0) || !(t > 0.0)) { /* compressive crack tip: q = 0 (rate_q) */
+            *y1 = 0.0;
+            *y2 = 0.0;
+            return;
+        }
+        const double ia = 1.0 / a, ia9 = ia * (1.0 / 9.0);
+        const double g0 = (t * t - 4.0 * a) * ia9, abs_g = fabs(g0);
+        const double magnitude = law->K * rate_power(law, abs_g, 0);
+        const double q = g0 >= 0.0 ? magnitude : -magnitude;
+        const double G1 = law->K * m * rate_power(law, abs_g, 1); /* dq/dg, finite for n <= 1 */
+        const g_partials g = g_derivatives(a, t, ia, ia9);
+        const double q_a = G1 * g.a, q_d = G1 * g.d;
         if (q_a * q_a * law->tol * (1.0 + a) <= 1.0) {
             *y1 = q;
             *y2 = q_a * q + q_d; /* d²ā/dδ̄² along the path */
             /* d³ā/dδ̄³ = q_aa q² + 2 q_ad q + q_dd + q_a ā'', from q = K g^m:
              * q_xy = G2 g_x g_y + G1 g_xy, G1 = dq/dg, G2 = d²q/dg² */
-            const double t = 3.0 * a * a - d;
-            const double g0 = (t * t - 4.0 * a) / (9.0 * a);
-            if (!(a > 0.0) || !(t > 0.0) || !(g0 >= 0.0)) return;
-            const double G1 = law->K * m * rate_power(law, g0, 1);
+            if (!(g0 >= 0.0)) return;
             const double G2 = g0 > 0.0 ? G1 * (m - 1.0) / g0
                               : m > 2.0 ? 0.0 : m == 2.0 ? 2.0 * law->K : NAN;
-            const g_partials g = g_derivatives(a, d);
             const double q_aa = G2 * g.a * g.a + G1 * g.aa, q_ad = G2 * g.a * g.d + G1 * g.ad,
                          q_dd = G2 * g.d * g.d + G1 * g.dd;
             *y3 = q_aa * q * q + 2.0 * q_ad * q + q_dd + q_a * *y2;
             return;
         }
-        const g_partials g = g_derivatives(a, d);
         const double s = -g.d / g.a;
         const double c = -(g.aa * s * s + 2.0 * g.ad * s + g.dd) / g.a;
         *y1 = s + c / q_a;
@@ -479,16 +490,17 @@ static void node_derivatives(const rate_params *law, enum phase ph, double a, do
         /* d³δ̄/dā³ = p_aa + 2 p_ad p + p_dd p² + p_d δ̄'', from p = g^(−m)/K:
          * P1 = dp/dg = −m p/g, P2 = d²p/dg² = m(m + 1) p/g²; none at ā = 0 */
         if (!(a > 0.0)) return;
-        const double t = 3.0 * a * a - d;
-        const double g0 = (t * t - 4.0 * a) / (9.0 * a);
-        const double P1 = -m * pv / g0, P2 = m * (m + 1.0) * pv / (g0 * g0);
-        const g_partials g = g_derivatives(a, d);
+        const double ia = 1.0 / a, ia9 = ia * (1.0 / 9.0);
+        const double ig = 1.0 / ((t * t - 4.0 * a) * ia9);
+        const double P1 = -m * pv * ig, P2 = m * (m + 1.0) * pv * ig * ig;
+        const g_partials g = g_derivatives(a, t, ia, ia9);
         const double p_aa = P2 * g.a * g.a + P1 * g.aa, p_ad = P2 * g.a * g.d + P1 * g.ad,
                      p_dd = P2 * g.d * g.d + P1 * g.dd;
         *y3 = p_aa + 2.0 * p_ad * pv + p_dd * pv * pv + p_d * *y2;
         return;
     }
-    const g_partials g = g_derivatives(a, d);
+    const double ia = 1.0 / a;
+    const g_partials g = g_derivatives(a, t, ia, ia * (1.0 / 9.0));
     const double s = -g.a / g.d;
     const double c = -(g.dd * s * s + 2.0 * g.ad * s + g.aa) / g.d;
     *y1 = s + c / p_d;
