@@ -107,6 +107,7 @@ typedef struct {
     double y1[2], y2[2], y3[2]; /* derivatives at nodes k and k + 1 for interval k's phase */
     int septic;                 /* both have a third derivative: c holds the septic's terms */
     double c[8];
+    double inv_h, inv_dy; /* 1/(the interval's width in its variable), 1/(its rise in the other) */
 } mft__path_cursor;
 double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
                                mft__path_cursor *cursor);

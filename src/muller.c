@@ -324,7 +324,7 @@ static void hermite7_coefficients(double h, double y0, double d1, double d2, dou
     c[7] = -20.0 * R0 + 10.0 * R1 - 2.0 * R2 + R3 / 6.0;
 }
 
-/* The septic and its slope d/dx at s = (x − x0)/h, from its coefficients. */
+/* The septic at s = (x − x0)/h from its coefficients, and its slope d/ds. */
 /* Estrin's scheme: three dependent multiply-add levels instead of Horner's seven, so that the
  * evaluations at consecutive curve samples overlap (the dense output's cost per sample). */
 static double septic_at(const double c[8], double s) {
@@ -334,10 +334,9 @@ static double septic_at(const double c[8], double s) {
     return (p01 + s2 * p23) + s4 * (p45 + s2 * p67);
 }
 
-static double septic_slope_at(const double c[8], double s, double h) {
-    return (c[1] + s * (2.0 * c[2] + s * (3.0 * c[3] + s * (4.0 * c[4] + s * (5.0 * c[5] +
-                                                            s * (6.0 * c[6] + s * 7.0 * c[7])))))) /
-           h;
+static double septic_slope_at(const double c[8], double s) {
+    return c[1] + s * (2.0 * c[2] + s * (3.0 * c[3] + s * (4.0 * c[4] + s * (5.0 * c[5] +
+                                                            s * (6.0 * c[6] + s * 7.0 * c[7])))));
 }
 
 static double hermite7(double x0, double x1, double y0, double d1, double d2, double d3,
@@ -953,9 +952,13 @@ static void cursor_move(const mft__path_view *path, size_t k, mft__path_cursor *
     }
     node_phase_derivatives(&path->law, ph, b + k + 1 == sw, path->a[k + 1], path->d[k + 1],
                            &c->y1[1], &c->y2[1], &c->y3[1]);
-    /* a septic interval's coefficients, once for every sample that falls in it (the same
-     * arithmetic as hermite7: the same bits as the solve's dense output) */
+    /* a septic interval's coefficients, once for every sample that falls in it (hermite7's
+     * arithmetic), and the reciprocals that place a sample in the interval (phase D) or give
+     * Newton's first guess (phase A): a multiplication a sample instead of a division */
     c->septic = isfinite(c->y3[0]) && isfinite(c->y3[1]);
+    c->inv_h = ph == PHASE_D ? 1.0 / (path->d[k + 1] - path->d[k])
+                             : 1.0 / (path->a[k] - path->a[k + 1]);
+    c->inv_dy = ph == PHASE_D ? 0.0 : 1.0 / (path->d[k] - path->d[k + 1]);
     if (c->septic && ph == PHASE_D)
         hermite7_coefficients(path->d[k + 1] - path->d[k], path->a[k], c->y1[0], c->y2[0],
                               c->y3[0], path->a[k + 1], c->y1[1], c->y2[1], c->y3[1], c->c);
@@ -976,30 +979,47 @@ double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
     cursor_move(path, k, cursor);
     const double *y1 = cursor->y1, *y2 = cursor->y2;
     if (path->base + k + 1 <= path->switch_index) {
-        if (cursor->septic)
-            return septic_at(cursor->c, (delta_bar - path->d[k]) / (path->d[k + 1] - path->d[k]));
+        if (cursor->septic) return septic_at(cursor->c, (delta_bar - path->d[k]) * cursor->inv_h);
         return hermite5(path->d[k], path->d[k + 1], path->a[k], y1[0], y2[0], path->a[k + 1],
                         y1[1], y2[1], delta_bar);
     }
     /* phase A interval: δ̄(ā) is the interpolant, increasing in ā on [a[k+1], a[k]]; invert it
-     * by Newton from the linear guess, safeguarded by bisection on the bracket. */
+     * by Newton from the linear guess, safeguarded by bisection on the bracket (a septic in
+     * s = (ā − a[k+1])/h itself, a quintic in ā) */
     const double x0 = path->a[k + 1], x1 = path->a[k];
     const double y0 = path->d[k + 1], y1v = path->d[k], h = x1 - x0;
+    const double f_tol = 1e-15 * (1.0 + fabs(delta_bar));
+    if (cursor->septic) {
+        double s_lo = 0.0, s_hi = 1.0, s = (delta_bar - y0) * cursor->inv_dy;
+        for (int it = 0; it < 60; ++it) {
+            const double f = septic_at(cursor->c, s) - delta_bar;
+            if (fabs(f) <= f_tol) break;
+            if (f < 0.0)
+                s_lo = s;
+            else
+                s_hi = s;
+            const double df = septic_slope_at(cursor->c, s);
+            double next = df > 0.0 ? s - f / df : 0.5 * (s_lo + s_hi);
+            if (!(next > s_lo && next < s_hi)) next = 0.5 * (s_lo + s_hi);
+            if (fabs(next - s) * h <= 1e-15 * fabs(x0 + s * h) ||
+                (s_hi - s_lo) * h <= 1e-15 * (x0 + s_hi * h)) {
+                s = next;
+                break;
+            }
+            s = next;
+        }
+        return x0 + s * h;
+    }
     double a_lo = x0, a_hi = x1;
     double a = x0 + (x1 - x0) * (delta_bar - y0) / (y1v - y0);
-    const double f_tol = 1e-15 * (1.0 + fabs(delta_bar));
     for (int it = 0; it < 60; ++it) {
-        const double f = (cursor->septic ? septic_at(cursor->c, (a - x0) / h)
-                                         : hermite5(x0, x1, y0, y1[1], y2[1], y1v, y1[0], y2[0], a)) -
-                         delta_bar;
+        const double f = hermite5(x0, x1, y0, y1[1], y2[1], y1v, y1[0], y2[0], a) - delta_bar;
         if (fabs(f) <= f_tol) break;
         if (f < 0.0)
             a_lo = a;
         else
             a_hi = a;
-        const double df =
-            cursor->septic ? septic_slope_at(cursor->c, (a - x0) / h, h)
-                           : hermite5_slope(x0, x1, y0, y1[1], y2[1], y1v, y1[0], y2[0], a);
+        const double df = hermite5_slope(x0, x1, y0, y1[1], y2[1], y1v, y1[0], y2[0], a);
         double next = df > 0.0 ? a - f / df : 0.5 * (a_lo + a_hi);
         if (!(next > a_lo && next < a_hi)) next = 0.5 * (a_lo + a_hi);
         if (fabs(next - a) <= 1e-15 * fabs(a) || a_hi - a_lo <= 1e-15 * a_hi) {
