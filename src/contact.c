@@ -549,6 +549,27 @@ static mft__path_view path_of(const mft_contact *c, size_t i) {
                             path_of_law(c, i), c->path_base[i]};
 }
 
+/* Asks for the lines of contact i's path that a walk starting near node `hint` reads first
+ * (its ends and the hint's interval): the loops that start a walk per contact ask for the next
+ * ones' ahead, so that their misses overlap (a fresh walk's first reads were a fifth of the
+ * dense output's time). */
+#define PATH_PREFETCH 2 /* contacts ahead */
+static void prefetch_path(const mft_contact *c, size_t i, size_t hint) {
+#if defined(__GNUC__)
+    if (c->path_count[i] == 0) return;
+    const mft__path_view v = path_of(c, i);
+    const size_t k = hint + 1 < v.count ? hint : 0;
+    __builtin_prefetch(v.d);
+    __builtin_prefetch(v.d + v.count - 1);
+    __builtin_prefetch(v.d + k);
+    __builtin_prefetch(v.a + k);
+#else
+    (void)c;
+    (void)i;
+    (void)hint;
+#endif
+}
+
 /* Sum over asperities [lo, hi) of their contributions at approach Δ on a branch: loading uses
  * those with g_i <= Δ, the unloading branches the contacts made at Δ_max (hi <= active). */
 static totals range_totals(const mft_contact *c, enum branch b, double delta_m, size_t lo,
@@ -1214,10 +1235,13 @@ static int visco_cluster_proxy(const mft_contact *c, visco_cluster *vc, double x
     }
     totals exact = {0.0, 0.0, 0.0, 0};
     double size[3] = {0.0, 0.0, 0.0};
+    size_t hint = 0; /* the contact before's interval: neighbours' paths are alike */
     for (size_t i = vc->lo; i < vc->hi; ++i) {
-        walker w = {{0}, path_of(c, i)};
+        if (i + PATH_PREFETCH < vc->hi) prefetch_path(c, i + PATH_PREFETCH, hint);
+        walker w = {.cursor = {.k = hint}, .v = path_of(c, i)};
         totals one = {0.0, 0.0, 0.0, 0};
         walk_contact(c, BRANCH_VISCOELASTIC, i, &w, &pts[q], 1, &one);
+        hint = w.cursor.k;
         exact.F += one.F;
         exact.A += one.A;
         exact.L += one.L;
@@ -1299,10 +1323,13 @@ static int subject_splits(const chunk_walk *cw, const subject *s, double x0, dou
  * cluster tree by its nodes, a viscoelastic cluster by its contacts (each as cover takes it). */
 static void subject_direct(chunk_walk *cw, const subject *s, size_t ja, size_t jb, int node) {
     if (s->vc != NULL) {
+        size_t hint = 0; /* as in visco_cluster_proxy's check */
         for (size_t i = s->vc->lo; i < s->vc->hi; ++i) {
-            walker w = {{0}, path_of(cw->c, i)};
+            if (i + PATH_PREFETCH < s->vc->hi) prefetch_path(cw->c, i + PATH_PREFETCH, hint);
+            walker w = {.cursor = {.k = hint}, .v = path_of(cw->c, i)};
             const subject one = {i, &w, NULL, NULL};
             cover(cw, &one, ja, jb, node);
+            hint = w.cursor.k;
         }
         return;
     }
@@ -1426,11 +1453,16 @@ static void sum_chunk(const mft_contact *c, enum branch b, const double *xs, siz
     } else {
         size_t lo, hi;
         block_range(c, lb, n, &lo, &hi);
+        size_t hint = 0; /* as in visco_cluster_proxy's check */
         for (size_t i = lo; i < hi; ++i) {
-            walker w = {{0}, {0}};
-            if (b == BRANCH_VISCOELASTIC) w.v = path_of(c, i);
+            walker w = {.cursor = {.k = hint}};
+            if (b == BRANCH_VISCOELASTIC) {
+                if (i + PATH_PREFETCH < hi) prefetch_path(c, i + PATH_PREFETCH, hint);
+                w.v = path_of(c, i);
+            }
             const subject s = {i, &w, NULL, NULL};
             cover(&cw, &s, j0, j1, tree);
+            hint = w.cursor.k;
         }
     }
     if (tree == 0) add_proxies(&cw, j0, j1, 0);

@@ -100,7 +100,9 @@ mft_status mft__muller_path_solve_until(mft_muller_path *path, double n, double 
 /* ā at δ̄ on the path; ā_start above the start, 0 past detachment. */
 double mft__path_view_a_bar(const mft__path_view *path, double delta_bar);
 /* The same with a cursor (zero-initialised, then kept): for monotone sequences of δ̄ it finds
- * the interval in a step or two and computes each node's derivatives once. */
+ * the interval in a step or two and computes each node's derivatives once. A fresh cursor's k
+ * (valid 0) is where the search for the first interval starts: a similar path's interval at
+ * the same δ̄ spares the bisection's cache misses; any k gives the same value. */
 typedef struct {
     size_t k;
     int valid;

@@ -975,7 +975,7 @@ double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
     if (n == 0 || !isfinite(delta_bar)) return NAN;
     if (delta_bar >= path->d[0]) return path->a[0];
     if (delta_bar <= path->d[n - 1]) return 0.0;
-    const size_t k = find_interval(path, delta_bar, cursor->valid ? cursor->k : 0);
+    const size_t k = find_interval(path, delta_bar, cursor->k); /* (a fresh one's: its hint) */
     cursor_move(path, k, cursor);
     const double *y1 = cursor->y1, *y2 = cursor->y2;
     if (path->base + k + 1 <= path->switch_index) {
