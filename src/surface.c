@@ -43,6 +43,10 @@
 #include "internal.h"
 #include "mft/surface.h"
 
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 struct mft_surface {
     size_t count, capacity;
     double *x_m, *y_m, *height_m, *radius_m;
@@ -380,15 +384,15 @@ static void cell_add(placed_cap *placed, grid_cell *gc, size_t k) {
 }
 
 /* A candidate position drawn ahead of its placement, its cell, and its clearance: the largest
- * base radius it would take among the caps placed before its batch, min (d − b_q) over them
- * (+∞ if none is near; any value below b_min once it is below, since no cap fits then).
- * Computing the clearances is the placement's costly part (each reads a few cache lines at
- * random); it is done for RSA_BATCH candidates at once, in parallel, and the
- * placement then takes the candidates in order exactly as sequential addition does: a base
- * below the clearance by more than RSA_CLEARANCE_MARGIN·b_max fits (unless a cap placed from
- * the same batch is in the way), one above it by as much does not, and the rare ones in
- * between are tested exactly as before. The pattern is the same bits for any number of threads
- * and as one candidate at a time. */
+ * base radius it would take among the caps placed before the batch before its own, min
+ * (d − b_q) over them (+∞ if none is near; any value below b_min once it is below, since no
+ * cap fits then). Computing the clearances is the placement's costly part (each reads a few
+ * cache lines at random); it is done for RSA_BATCH candidates at once, in parallel, while the
+ * batch before is decided, and the placement then takes the candidates in order exactly as
+ * sequential addition does: a base below the clearance by more than RSA_CLEARANCE_MARGIN·b_max
+ * fits (unless a cap placed from its batch or the one before is in the way), one above it by
+ * as much does not, and the rare ones in between are tested exactly as before (rsa_clear).
+ * The pattern is the same bits for any number of threads and as one candidate at a time. */
 #define RSA_BATCH 4096
 #define RSA_CLEARANCE_MARGIN 1e-9 /* rounding in d − b_q is ~1e-16 of it */
 #define RSA_PARALLEL_CAPS 20000   /* fewer caps: the batch is too small to share */
@@ -407,14 +411,14 @@ static void around(const rsa_candidate *cd, size_t g, size_t *x0, size_t *x1, si
     *y1 = cd->cy + 1 < g ? cd->cy + 1 : g - 1;
 }
 
-/* The caps placed from the current batch, by cell: an open-addressing table of (cell, first
- * cap) with RSA_BATCH_SLOTS slots (a power of two, twice the batch), and the caps' own chain
- * in next (indexed from the batch's first cap). */
+/* The caps placed from one batch, by cell: an open-addressing table of (cell, first cap) with
+ * RSA_BATCH_SLOTS slots (a power of two, twice the batch), the caps' own chain in next and
+ * their cells in cap_cell (both indexed from the batch's first cap). */
 #define RSA_BATCH_SLOTS (2 * RSA_BATCH)
 typedef struct {
     size_t cell[RSA_BATCH_SLOTS], first[RSA_BATCH_SLOTS];
     size_t used[RSA_BATCH], used_count;
-    size_t first_cap, next[RSA_BATCH];
+    size_t first_cap, next[RSA_BATCH], cap_cell[RSA_BATCH];
 } batch_cells;
 
 static void batch_cells_clear(batch_cells *bc, size_t first_cap) {
@@ -437,6 +441,7 @@ static void batch_cells_add(batch_cells *bc, size_t cell, size_t cap) {
         bc->used[bc->used_count++] = h;
     }
     bc->next[cap - bc->first_cap] = bc->first[h];
+    bc->cap_cell[cap - bc->first_cap] = cell;
     bc->first[h] = cap;
 }
 
@@ -500,20 +505,70 @@ static void rsa_prefetch(const grid_cell *cells, size_t g, const rsa_candidate *
 #endif
 }
 
-/* Whether the base b at candidate cd overlaps no cap placed so far: those before its batch told
- * by its clearance (or, within the margin, tested exactly), those from its batch in bc. */
+/* Whether the base b at candidate cd of batch B overlaps no cap placed so far. Its clearance
+ * was computed against the caps of the batches before B − 1 (in the grid then); those of
+ * batch B − 1 are now in the grid and in prev, those of batch B in cur. A base below the
+ * clearance by more than the margin meets none of the first: prev and cur are tested; one
+ * above it by as much meets one; one in between is tested exactly against the grid and cur. */
 static int rsa_clear(const placed_cap *placed, const grid_cell *cells, size_t g,
-                     const batch_cells *bc, const rsa_candidate *cd, double b, double margin) {
+                     const batch_cells *prev, const batch_cells *cur, const rsa_candidate *cd,
+                     double b, double margin) {
     if (b >= cd->clearance_m + margin) return 0;
     const int tie = b > cd->clearance_m - margin;
     size_t x0, x1, y0, y1;
     around(cd, g, &x0, &x1, &y0, &y1);
     for (size_t jy = y0; jy <= y1; ++jy)
-        for (size_t ix = x0; ix <= x1; ++ix)
-            if (tie ? !is_clear(placed, &cells[jy * g + ix], cd->x_m, cd->y_m, b)
-                    : !batch_clear(bc, placed, jy * g + ix, cd->x_m, cd->y_m, b))
+        for (size_t ix = x0; ix <= x1; ++ix) {
+            const size_t c = jy * g + ix;
+            if (tie ? !is_clear(placed, &cells[c], cd->x_m, cd->y_m, b)
+                    : !batch_clear(prev, placed, c, cd->x_m, cd->y_m, b))
                 return 0;
+            if (!batch_clear(cur, placed, c, cd->x_m, cd->y_m, b)) return 0;
+        }
     return 1;
+}
+
+/* A batch of candidate positions, x then y, in draw order (their cells: rsa_clearances). */
+static void rsa_draw(gsl_rng *rng, double side, rsa_candidate *batch) {
+    for (size_t j = 0; j < RSA_BATCH; ++j) {
+        batch[j].x_m = (gsl_rng_uniform(rng) - 0.5) * side;
+        batch[j].y_m = (gsl_rng_uniform(rng) - 0.5) * side;
+    }
+}
+
+static void rsa_cell(rsa_candidate *cd, double half, double cell, size_t g) {
+    cd->cx = cell_of(cd->x_m, half, cell, g);
+    cd->cy = cell_of(cd->y_m, half, cell, g);
+}
+
+/* The cells and clearances of a batch, RSA_CLAIM candidates at a time for whichever thread
+ * claims them next (*claimed: the first not claimed), prefetched RSA_PREFETCH ahead within a
+ * claim. */
+#define RSA_CLAIM 256
+static void rsa_clearances(const placed_cap *placed, const grid_cell *cells, size_t g,
+                           double half, double cell, rsa_candidate *batch, double enough_m,
+                           size_t *claimed) {
+    for (;;) {
+        size_t j0;
+#pragma omp atomic capture
+        {
+            j0 = *claimed;
+            *claimed += RSA_CLAIM;
+        }
+        if (j0 >= RSA_BATCH) return;
+        const size_t j1 = j0 + RSA_CLAIM < RSA_BATCH ? j0 + RSA_CLAIM : RSA_BATCH;
+        for (size_t j = j0; j < j1 && j < j0 + RSA_PREFETCH; ++j) {
+            rsa_cell(&batch[j], half, cell, g);
+            rsa_prefetch(cells, g, &batch[j]);
+        }
+        for (size_t j = j0; j < j1; ++j) {
+            if (j + RSA_PREFETCH < j1) {
+                rsa_cell(&batch[j + RSA_PREFETCH], half, cell, g);
+                rsa_prefetch(cells, g, &batch[j + RSA_PREFETCH]);
+            }
+            batch[j].clearance_m = rsa_clearance(placed, cells, g, &batch[j], enough_m);
+        }
+    }
 }
 
 /* Random sequential addition (draw order in the file's header). */
@@ -537,12 +592,15 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     mft_surface *surf = mft_surface_create(n);
     double *base = mft__alloc_large(n * sizeof *base);
     placed_cap *placed = mft__alloc_large(n * sizeof *placed);
-    rsa_candidate *batch = malloc(RSA_BATCH * sizeof *batch);
-    batch_cells *bc = malloc(sizeof *bc);
+    rsa_candidate *batch = malloc(2 * RSA_BATCH * sizeof *batch); /* two batches */
+    batch_cells *bc = malloc(2 * sizeof *bc);                    /* their placed caps */
     grid_cell *cells = NULL;
     if (surf == NULL || base == NULL || placed == NULL || batch == NULL || bc == NULL) goto nomem;
-    for (size_t h = 0; h < RSA_BATCH_SLOTS; ++h) bc->cell[h] = CELL_EMPTY;
-    bc->used_count = 0;
+    for (int t = 0; t < 2; ++t) {
+        for (size_t h = 0; h < RSA_BATCH_SLOTS; ++h) bc[t].cell[h] = CELL_EMPTY;
+        bc[t].used_count = 0;
+        bc[t].first_cap = 0;
+    }
 
     /* step 1: all sizes */
     double b_min = HUGE_VAL, b_max = 0.0;
@@ -584,47 +642,72 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     if (cells == NULL) goto nomem;
     for (size_t c = 0; c < g * g; ++c) cells[c] = (grid_cell){0.0, 0.0, -1.0, CELL_EMPTY};
 
-    /* step 2: positions, from candidates drawn RSA_BATCH at a time (rsa_clearance) */
+    /* step 2: positions, from candidates drawn RSA_BATCH at a time (rsa_clearance). While
+     * batch B is decided in order, the next one is drawn and its clearances computed against
+     * the grid, which holds the caps of the batches before B (batch B − 1's are added when B
+     * starts; B's own wait in bc): the decisions' serial part overlaps the parallel one. */
+    const double enough_m = b_min - tie_margin * b_max;
+    const int parallel = n >= RSA_PARALLEL_CAPS;
+    size_t claimed = 0;
+    rsa_draw(rng, side, batch);
+#pragma omp parallel if (parallel)
+    rsa_clearances(placed, cells, g, half, cell, batch, enough_m, &claimed);
     size_t k = 0;
-    int attempts = 0;
-    while (k < n) {
-        for (size_t j = 0; j < RSA_BATCH; ++j) {
-            batch[j].x_m = (gsl_rng_uniform(rng) - 0.5) * side;
-            batch[j].y_m = (gsl_rng_uniform(rng) - 0.5) * side;
-            batch[j].cx = cell_of(batch[j].x_m, half, cell, g);
-            batch[j].cy = cell_of(batch[j].y_m, half, cell, g);
-        }
-#pragma omp parallel for schedule(static) if (n >= RSA_PARALLEL_CAPS)
-        for (long j = 0; j < (long)RSA_BATCH; ++j) {
-            if (j + RSA_PREFETCH < (long)RSA_BATCH)
-                rsa_prefetch(cells, g, &batch[j + RSA_PREFETCH]);
-            batch[j].clearance_m =
-                rsa_clearance(placed, cells, g, &batch[j], b_min - tie_margin * b_max);
-        }
-        batch_cells_clear(bc, k);
-        for (size_t j = 0; j < RSA_BATCH && k < n; ++j) {
-            if (attempts == RSA_MAX_ATTEMPTS) {
-                mft__error_set(err, MFT_ERR_RANGE,
-                               "surface: density %g 1/m^2 cannot be reached with "
-                               "non-overlapping caps of base radius up to %g um in a %g mm "
-                               "pattern (placed %zu of %zu after %d attempts for the next)",
-                               sp->density_m2, b_max * UM_PER_M, side * MM_PER_M, k, n,
-                               RSA_MAX_ATTEMPTS);
-                goto fail;
+    int attempts = 0, failed = 0;
+    for (size_t B = 0; k < n; ++B) {
+        rsa_candidate *cur_batch = batch + (B & 1) * RSA_BATCH;
+        rsa_candidate *next_batch = batch + ((B + 1) & 1) * RSA_BATCH;
+        batch_cells *prev = &bc[(B + 1) & 1], *cur = &bc[B & 1];
+        for (size_t q = prev->first_cap; q < k; ++q)
+            cell_add(placed, &cells[prev->cap_cell[q - prev->first_cap]], q);
+        batch_cells_clear(cur, k);
+        claimed = 0;
+        int drawn = 0;
+#pragma omp parallel if (parallel)
+        {
+#ifdef _OPENMP
+            const int thread = omp_get_thread_num(), last = omp_get_num_threads() - 1;
+#else
+            const int thread = 0, last = 0;
+#endif
+            if (thread == last) { /* draws the next batch (one thread: first) */
+                rsa_draw(rng, side, next_batch);
+#pragma omp atomic write seq_cst
+                drawn = 1;
             }
-            ++attempts;
-            const rsa_candidate *cd = &batch[j];
-            const double b = base[k];
-            const int clear = rsa_clear(placed, cells, g, bc, cd, b, tie_margin * b_max);
-            if (!clear) continue;
-            surf->x_m[k] = cd->x_m;
-            surf->y_m[k] = cd->y_m;
-            const size_t c = cd->cy * g + cd->cx;
-            placed[k] = (placed_cap){cd->x_m, cd->y_m, b, CELL_EMPTY};
-            cell_add(placed, &cells[c], k);
-            batch_cells_add(bc, c, k);
-            ++k;
-            attempts = 0;
+            if (thread == 0) { /* decides this one in order */
+                for (size_t j = 0; j < RSA_BATCH && k < n; ++j) {
+                    if (attempts == RSA_MAX_ATTEMPTS) {
+                        failed = 1;
+                        break;
+                    }
+                    ++attempts;
+                    const rsa_candidate *cd = &cur_batch[j];
+                    const double b = base[k];
+                    if (!rsa_clear(placed, cells, g, prev, cur, cd, b, tie_margin * b_max))
+                        continue;
+                    surf->x_m[k] = cd->x_m;
+                    surf->y_m[k] = cd->y_m;
+                    placed[k] = (placed_cap){cd->x_m, cd->y_m, b, CELL_EMPTY};
+                    batch_cells_add(cur, cd->cy * g + cd->cx, k);
+                    ++k;
+                    attempts = 0;
+                }
+            }
+            for (int ready = 0; !ready;) {
+#pragma omp atomic read seq_cst
+                ready = drawn;
+            }
+            rsa_clearances(placed, cells, g, half, cell, next_batch, enough_m, &claimed);
+        }
+        if (failed) {
+            mft__error_set(err, MFT_ERR_RANGE,
+                           "surface: density %g 1/m^2 cannot be reached with non-overlapping "
+                           "caps of base radius up to %g um in a %g mm pattern (placed %zu of "
+                           "%zu after %d attempts for the next)",
+                           sp->density_m2, b_max * UM_PER_M, side * MM_PER_M, k, n,
+                           RSA_MAX_ATTEMPTS);
+            goto fail;
         }
     }
     surf->count = n;
