@@ -673,6 +673,12 @@ static totals totals_at(const mft_contact *c, enum branch b, double delta_m, siz
  * the benchmark's 10^5 caps against degree 16 and ρ 7.7 on quarters: a third fewer
  * evaluations.) */
 #define PROXY_RHO 3.8
+/* The same rule for a looser tolerance (a Muller path's proxies, PROXY_PATH_FACTOR tol): at the
+ * default 1e-11, ρ ≳ 3.1, so that a contact is proxied nearer its release (at 10^6 caps the
+ * direct samples near the releases were 38 of a contact's ~53 evaluations). */
+static double proxy_rho(double tol) {
+    return tol > PROXY_TOL ? pow(20.0 / tol, 1.0 / (PROXY_DEGREE - 1)) : PROXY_RHO;
+}
 
 typedef struct {
     totals at[PROXY_DEGREE + 1]; /* the sum of the proxied contacts at the node's points */
@@ -739,19 +745,20 @@ static int jkr_plausible(double centre, double half) {
 }
 
 /* Whether contact i's contribution on [x0, x1] (in contact throughout) is analytic well around
- * it: its singularities, in δ̄, outside the ellipse of parameter PROXY_RHO. start_singular: a
+ * it: its singularities, in δ̄, outside the ellipse of parameter PROXY_RHO (the JKR branches)
+ * or rho (a Muller path's, proxy_rho of its proxies' tolerance). start_singular: a
  * Muller path's start is one (q ∝ g^(1/n) with g from 0: a branch point unless 1/n is an
  * integer, as the law's integer exponent says). */
 static int proxy_plausible(const mft_contact *c, enum branch b, size_t i, double x0, double x1,
-                           int start_singular) {
+                           int start_singular, double rho) {
     const double centre = (0.5 * (x0 + x1) - c->gap_m[i]) / c->delta0_m[i];
     const double half = 0.5 * fabs(x1 - x0) / c->delta0_m[i];
     if (b != BRANCH_VISCOELASTIC) return jkr_plausible(centre, half);
     const double detach = (c->release_m[i] - c->gap_m[i]) / c->delta0_m[i];
-    if (!outside_ellipse(detach, 0.0, centre, half, PROXY_RHO)) return 0;
+    if (!outside_ellipse(detach, 0.0, centre, half, rho)) return 0;
     if (start_singular) {
         const double start = (c->loading.delta_max_m - c->gap_m[i]) / c->delta0_m[i];
-        if (!outside_ellipse(start, 0.0, centre, half, PROXY_RHO)) return 0;
+        if (!outside_ellipse(start, 0.0, centre, half, rho)) return 0;
     }
     return 1;
 }
@@ -784,6 +791,7 @@ typedef struct {
     totals *acc;        /* the chunk's direct sums */
     proxy_sum *proxies; /* [PROXY_NODES] */
     double tail_tol;
+    double rho;         /* a contact's proxies' ellipse: proxy_rho(tail_tol) (see sum_chunk) */
     int start_singular; /* see proxy_plausible */
     double cos_k[PROXY_DEGREE + 1];
     double bary_w[PROXY_DEGREE + 1]; /* (−1)^k, halved at the ends: Lobatto points' weights */
@@ -1300,7 +1308,7 @@ static int subject_proxy(const chunk_walk *cw, const subject *s, double x0, doub
         return tail_small(v, cw->last_w, cw->before_w, cw->tail_tol);
     }
     if (!(in_contact(c, cw->b, s->i, fmin(x0, x1)) &&
-          proxy_plausible(c, cw->b, s->i, x0, x1, cw->start_singular)))
+          proxy_plausible(c, cw->b, s->i, x0, x1, cw->start_singular, cw->rho)))
         return 0;
     lobatto_points(cw, x0, x1, pts);
     for (int k = 0; k <= PROXY_DEGREE; ++k) v[k] = (totals){0.0, 0.0, 0.0, 0};
@@ -1438,7 +1446,11 @@ static void sum_chunk(const mft_contact *c, enum branch b, const double *xs, siz
             : PROXY_TOL;
     const int start_singular =
         mft__muller_law_make(c->material.gent_schultz_n, 1.0, c->tol).int_exponent == 0;
-    chunk_walk cw = {c, b, xs, j0, acc, proxies, tail_tol, start_singular, {0}, {0}, {0}, {0}};
+    /* a contact's proxies ask their tolerance's ellipse; the viscoelastic clusters' keep
+     * PROXY_RHO (reaching nearer the releases, they missed the direct sums, the seventh
+     * session's trials) */
+    chunk_walk cw = {c, b, xs, j0, acc, proxies, tail_tol, proxy_rho(tail_tol), start_singular,
+                     {0}, {0}, {0}, {0}};
     lobatto_cosines(PROXY_DEGREE + 1, cw.cos_k);
     for (int k = 0; k <= PROXY_DEGREE; ++k) {
         const double w = (k & 1 ? -1.0 : 1.0) * (k == 0 || k == PROXY_DEGREE ? 0.5 : 1.0);
