@@ -556,13 +556,16 @@ static mft__path_view path_of(const mft_contact *c, size_t i) {
 #define PATH_PREFETCH 2 /* contacts ahead */
 static void prefetch_path(const mft_contact *c, size_t i, size_t hint) {
 #if defined(__GNUC__)
-    if (c->path_count[i] == 0) return;
-    const mft__path_view v = path_of(c, i);
-    const size_t k = hint + 1 < v.count ? hint : 0;
-    __builtin_prefetch(v.d);
-    __builtin_prefetch(v.d + v.count - 1);
-    __builtin_prefetch(v.d + k);
-    __builtin_prefetch(v.a + k);
+    const size_t n = c->path_count[i];
+    if (n == 0) return;
+    /* the nodes' addresses only (path_of would make the law too) */
+    double *const *v = c->stores[c->path_store[i]].v;
+    const double *a = v[0] + c->path_offset[i], *d = v[1] + c->path_offset[i];
+    const size_t k = hint + 1 < n ? hint : 0;
+    __builtin_prefetch(d);
+    __builtin_prefetch(d + n - 1);
+    __builtin_prefetch(d + k);
+    __builtin_prefetch(a + k);
 #else
     (void)c;
     (void)i;
