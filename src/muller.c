@@ -106,12 +106,16 @@ struct mft_muller_path {
  * for the implicit stepper's trial points: with max(g, 0) the kink at g = 0 (for n = 1 a jump
  * of K in ∂q/∂ā) sits a distance O(1/K) from the stiff slow manifold and corrupts the step
  * error estimates. */
+/* q = K g^(1/n), continued as an odd function below g = 0. */
+static double rate_of_g(const rate_params *p, double g) {
+    const double magnitude = p->K * rate_power(p, fabs(g), 0);
+    return g >= 0.0 ? magnitude : -magnitude;
+}
+
 static double rate_q_value(const rate_params *p, double a, double d) {
     const double t = 3.0 * a * a - d;
     if (!(a > 0.0) || !(t > 0.0)) return 0.0; /* compressive crack tip: on no unloading path */
-    const double g = (t * t - 4.0 * a) / (9.0 * a);
-    const double magnitude = p->K * rate_power(p, fabs(g), 0);
-    return g >= 0.0 ? magnitude : -magnitude;
+    return rate_of_g(p, (t * t - 4.0 * a) / (9.0 * a));
 }
 
 /* The same with the partial derivatives (the Jacobian, the dense output's second derivatives);
@@ -453,10 +457,9 @@ static void node_derivatives(const rate_params *law, enum phase ph, double a, do
             return;
         }
         const double ia = 1.0 / a, ia9 = ia * (1.0 / 9.0);
-        const double g0 = (t * t - 4.0 * a) * ia9, abs_g = fabs(g0);
-        const double magnitude = law->K * rate_power(law, abs_g, 0);
-        const double q = g0 >= 0.0 ? magnitude : -magnitude;
-        const double G1 = law->K * m * rate_power(law, abs_g, 1); /* dq/dg, finite for n <= 1 */
+        const double g0 = (t * t - 4.0 * a) * ia9;
+        const double q = rate_of_g(law, g0);
+        const double G1 = law->K * m * rate_power(law, fabs(g0), 1); /* dq/dg, finite for n <= 1 */
         const g_partials g = g_derivatives(a, t, ia, ia9);
         const double q_a = G1 * g.a, q_d = G1 * g.d;
         if (q_a * q_a * law->tol * (1.0 + a) <= 1.0) {
