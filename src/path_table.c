@@ -303,6 +303,15 @@ mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *
     }
     const size_t m0 = k0 > sw + 1 ? k0 - sw - 1 : 0;
     fields_at(t, p, FIELDS_BEFORE_GRID + p->nu + m0, p->nv - m0, w, d + sw + 1 + m0);
+    /* near detachment δ̄ is flat in ā (δ̄ − δ̄_d ∝ ā^(1+1/n)), so the last grid node's δ̄ can be
+     * interpolated to or below the detachment's by the interpolation's own error (met at
+     * tolerances 1e-10 to 1e-7, a node ~1e-3 above ā = 0, 1e-14 to 2e-10 below δ̄_d). A true
+     * path's δ̄ rises with ā (p > 0): such a node goes an ulp above δ̄_d. A disorder larger than
+     * the checks allow the grid values is refused below. */
+    double *d_last = &d[count - 2];
+    if (count - 2 > sw && count - 2 >= k0 && !(*d_last > d_detach) &&
+        d_detach - *d_last <= NODE_CHECK_FACTOR * t->tol * (1.0 + fabs(d_detach)))
+        *d_last = nextafter(d_detach, INFINITY);
     /* a path's nodes: δ̄ decreasing, ā not increasing (strictly in phase A) */
     for (size_t k = k0; k + 1 < count; ++k)
         if (!(d[k + 1] < d[k]) || !(a[k + 1] <= a[k]) || (k >= sw && !(a[k + 1] < a[k])))
@@ -332,7 +341,8 @@ mft_status mft__path_table_path(const mft__path_table *t, mft_muller_path *path,
 }
 
 /* Checks the table at (s, ln K) against a direct integration: the largest errors so far in
- * err[0] (grid values, switch, detachment), err[1] (dense output), err[2] (work, relative). */
+ * err[0] (grid values, switch, detachment), err[1] (dense output), err[2] (work, relative);
+ * 0 when the direct path cannot be integrated or memory runs out. */
 static int check_at(const mft__path_table *t, const panel *p, mft_muller_path *direct,
                     mft_muller_path *synthesised, double s, double lk, double *err) {
     const size_t nf = fields_of(p);
@@ -343,9 +353,12 @@ static int check_at(const mft__path_table *t, const panel *p, mft_muller_path *d
     double w[(S_DEGREE + 1) * (K_DEGREE + 1)];
     double a, d;
     start_of(s, &a, &d);
-    ok = ok && weights_at(t, s, lk, w) == p &&
-         mft__path_table_path(t, synthesised, K, a, d, -INFINITY) == MFT_OK;
-    if (ok) {
+    ok = ok && weights_at(t, s, lk, w) == p;
+    const mft_status st = ok ? mft__path_table_path(t, synthesised, K, a, d, -INFINITY) : MFT_OK;
+    /* interpolated nodes out of order are a miss (narrower panels may mend it), not a failure */
+    if (st == MFT_ERR_NUMERIC) err[0] = INFINITY;
+    ok = ok && (st == MFT_OK || st == MFT_ERR_NUMERIC);
+    if (ok && st == MFT_OK) {
         for (size_t f = 0; f < nf; ++f) {
             double e = fabs(field_at(t, p, f, w) - exact[f]);
             if (f == 3) e /= fabs(exact[f]);

@@ -76,14 +76,20 @@ static double compare_with_direct(fixture *f, const mft__path_table *t, double n
     return worst;
 }
 
-/* A table for the law and ranges, or the test fails saying why. */
-static mft__path_table *table_of(fixture *f, double n, double K_lo, double K_hi, double a_lo,
-                                 double a_hi, mft__path_table_info *info) {
+/* A table for the law, ranges and tolerance, or the test fails saying why. */
+static mft__path_table *table_at(fixture *f, double n, double K_lo, double K_hi, double a_lo,
+                                 double a_hi, double tol, mft__path_table_info *info) {
     const char *why = NULL;
     mft__path_table *t =
-        mft__path_table_build(n, K_lo, K_hi, a_lo, a_hi, 0.0, f->solvers, THREADS, info, &why);
-    if (t == NULL) fail_msg("no table: %s", why);
+        mft__path_table_build(n, K_lo, K_hi, a_lo, a_hi, tol, f->solvers, THREADS, info, &why);
+    if (t == NULL) fail_msg("no table at tolerance %g: %s", tol, why);
     return t;
+}
+
+/* ... at the default tolerance. */
+static mft__path_table *table_of(fixture *f, double n, double K_lo, double K_hi, double a_lo,
+                                 double a_hi, mft__path_table_info *info) {
+    return table_at(f, n, K_lo, K_hi, a_lo, a_hi, 0.0, info);
 }
 
 /* The paper's n = 0.25 at the benchmark's K (radii 100-110 um at 2 um/s) and starts from the
@@ -130,6 +136,35 @@ static void test_other_law_against_direct(void **state) {
     for (int k = 0; k < 12; ++k)
         compare_with_direct(f, t, n, spread(K_lo, K_hi, k, 0.2), spread(a_lo, a_hi, k, 0.71),
                             2e-9);
+    mft__path_table_free(t);
+}
+
+/* Looser tolerances, where the last grid node of phase A (~1e-3 above ā = 0, where δ̄ is flat
+ * in ā) was interpolated to or below the detachment's δ̄ by the interpolation's own error: at
+ * 1e-7 a check path of the 10^6-cap benchmark's table (its ranges below), so the table was
+ * refused and every path integrated (7 times slower); at 1e-10 two of the 10^5-cap benchmark's
+ * contacts (below), integrated instead. Now tables and paths, their nodes in order, within the
+ * tolerance's bounds of the direct paths. */
+static void test_loose_tolerances(void **state) {
+    fixture *f = *state;
+    mft__path_table_info info;
+    mft__path_table *t =
+        table_at(f, 0.25, 1.0345222782190333, 1.0679167277688275, 0.76314301019037734,
+                 2.5507634962507915, 1e-7, &info);
+    for (int k = 0; k < 8; ++k)
+        compare_with_direct(f, t, 0.25, spread(1.035, 1.067, k, 0.4), spread(0.77, 2.5, k, 0.1),
+                            2e-5);
+    mft__path_table_free(t);
+    t = table_at(f, 0.25, 1.03452255862662, 1.0679167277688275, 0.76332477996976467,
+                 2.3505928372772393, 1e-10, &info);
+    const double K[2] = {1.0481777266345123, 1.0482838573638424},
+                 a_s[2] = {2.0632389031755025, 2.063268091977827};
+    for (int k = 0; k < 2; ++k) {
+        compare_with_direct(f, t, 0.25, K[k], a_s[k], 2e-8);
+        const double *a, *d;
+        const size_t count = mft_muller_path_nodes(f->table_path, &a, &d);
+        for (size_t j = 0; j + 1 < count; ++j) assert_true(d[j + 1] < d[j] && a[j + 1] <= a[j]);
+    }
     mft__path_table_free(t);
 }
 
@@ -301,6 +336,7 @@ int main(void) {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_paper_law_against_direct),
         cmocka_unit_test(test_other_law_against_direct),
+        cmocka_unit_test(test_loose_tolerances),
         cmocka_unit_test(test_stopped_path_and_threads),
         cmocka_unit_test(test_point_ranges),
         cmocka_unit_test(test_refused),
