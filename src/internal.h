@@ -170,8 +170,9 @@ void mft__lobatto_basis(const double *points, int count, double x, double *w);
 mft_status mft__path_table_path(const mft__path_table *table, mft_muller_path *path, double K,
                                 double a_bar_start, double delta_bar_start, double stop_bar);
 /* The same path's nodes from the last one at or above keep_bar (its index into *first); the
- * nodes before it are not made (NaN), nor checked: what a window of the path needs (the
- * pull-off's, src/contact.c) for a few of its ~80 nodes' cost. With keep_bar above the start,
+ * nodes before it are not made (NaN), nor checked, nor those after the first below stop_bar:
+ * what a window of the path needs (the pull-off's, src/contact.c) for a few of its ~80 nodes'
+ * cost. With keep_bar above the start,
  * the whole path (*first = 0), as mft__path_table_path. */
 mft_status mft__path_table_path_from(const mft__path_table *table, mft_muller_path *path,
                                      double K, double a_bar_start, double delta_bar_start,

@@ -263,7 +263,7 @@ mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *
     for (size_t m = 0; m < p->nv; ++m) a[sw + 1 + m] = p->v[m] * a_sw;
     a[count - 1] = 0.0;
     d[count - 1] = d_detach;
-    size_t k0 = 0;
+    size_t k0 = 0, kept = count; /* nodes [k0, kept) are made */
     if (keep_bar <= d_sw) {
         /* the first node wanted is in phase A: the last one at or above keep_bar, found by
          * bisection on the interpolated δ̄ (decreasing); the nodes before it are not made */
@@ -287,41 +287,50 @@ mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *
         d[0] = delta_bar_start;
         for (size_t m = 0; m < p->nu; ++m) d[1 + m] = d_sw + p->u[m] * (delta_bar_start - d_sw);
         while (k0 + 1 < sw && d[k0 + 1] >= keep_bar) ++k0;
-        const size_t from = k0 > 0 ? k0 : 1;
-        fields_at(t, p, FIELDS_BEFORE_GRID + from - 1, sw - from, w, a + from);
+        /* ... down to the first node below stop_bar: when phase D's grid has one (its δ̄ are
+         * known before any field is made; a pull-off window's, nearly always), neither the
+         * nodes after it nor phase A's are made */
+        for (size_t k = k0; k < sw; ++k)
+            if (d[k] < stop_bar) {
+                kept = k + 1;
+                break;
+            }
+        const size_t from = k0 > 0 ? k0 : 1, upto = kept < sw ? kept : sw;
+        if (upto > from) fields_at(t, p, FIELDS_BEFORE_GRID + from - 1, upto - from, w, a + from);
         /* near the start ā is flat to rounding (q ∝ g^(1/n), g from 0): interpolated, the
          * first grid node's could exceed the start's by an ulp (fmin's value, not a libm
          * call); further on, a node above the one before it is an interpolation gone wrong,
          * refused by the order check below (at 10^6 caps the first node was the only one
          * ever raised: the same bits as a running minimum over all) */
-        if (from == 1 && !(a[1] < a[0])) a[1] = a[0];
+        if (from == 1 && upto > 1 && !(a[1] < a[0])) a[1] = a[0];
         for (size_t k = 0; k < k0; ++k) a[k] = d[k] = NAN;
     }
-    if (k0 <= sw) {
-        a[sw] = a_sw;
-        d[sw] = d_sw;
+    if (kept > sw) { /* phase A's nodes too */
+        if (k0 <= sw) {
+            a[sw] = a_sw;
+            d[sw] = d_sw;
+        }
+        const size_t m0 = k0 > sw + 1 ? k0 - sw - 1 : 0;
+        fields_at(t, p, FIELDS_BEFORE_GRID + p->nu + m0, p->nv - m0, w, d + sw + 1 + m0);
+        /* near detachment δ̄ is flat in ā (δ̄ − δ̄_d ∝ ā^(1+1/n)), so the last grid node's δ̄
+         * can be interpolated to or below the detachment's by the interpolation's own error
+         * (met at tolerances 1e-10 to 1e-7, a node ~1e-3 above ā = 0, 1e-14 to 2e-10 below
+         * δ̄_d). A true path's δ̄ rises with ā (p > 0): such a node goes an ulp above δ̄_d. A
+         * disorder larger than the checks allow the grid values is refused below. */
+        double *d_last = &d[count - 2];
+        if (count - 2 > sw && count - 2 >= k0 && !(*d_last > d_detach) &&
+            d_detach - *d_last <= NODE_CHECK_FACTOR * t->tol * (1.0 + fabs(d_detach)))
+            *d_last = nextafter(d_detach, INFINITY);
+        for (size_t k = sw > k0 ? sw : k0; k < count; ++k)
+            if (d[k] < stop_bar) {
+                kept = k + 1;
+                break;
+            }
     }
-    const size_t m0 = k0 > sw + 1 ? k0 - sw - 1 : 0;
-    fields_at(t, p, FIELDS_BEFORE_GRID + p->nu + m0, p->nv - m0, w, d + sw + 1 + m0);
-    /* near detachment δ̄ is flat in ā (δ̄ − δ̄_d ∝ ā^(1+1/n)), so the last grid node's δ̄ can be
-     * interpolated to or below the detachment's by the interpolation's own error (met at
-     * tolerances 1e-10 to 1e-7, a node ~1e-3 above ā = 0, 1e-14 to 2e-10 below δ̄_d). A true
-     * path's δ̄ rises with ā (p > 0): such a node goes an ulp above δ̄_d. A disorder larger than
-     * the checks allow the grid values is refused below. */
-    double *d_last = &d[count - 2];
-    if (count - 2 > sw && count - 2 >= k0 && !(*d_last > d_detach) &&
-        d_detach - *d_last <= NODE_CHECK_FACTOR * t->tol * (1.0 + fabs(d_detach)))
-        *d_last = nextafter(d_detach, INFINITY);
-    /* a path's nodes: δ̄ decreasing, ā not increasing (strictly in phase A) */
-    for (size_t k = k0; k + 1 < count; ++k)
+    /* a path's nodes (those kept): δ̄ decreasing, ā not increasing (strictly in phase A) */
+    for (size_t k = k0; k + 1 < kept; ++k)
         if (!(d[k + 1] < d[k]) || !(a[k + 1] <= a[k]) || (k >= sw && !(a[k + 1] < a[k])))
             return MFT_ERR_NUMERIC;
-    size_t kept = count;
-    for (size_t k = k0; k < count; ++k)
-        if (d[k] < stop_bar) {
-            kept = k + 1;
-            break;
-        }
     const int stopped = kept < count;
     mft_muller_summary s = {a_bar_start, delta_bar_start, NAN, NAN, NAN, NAN, NAN, 0};
     if (!stopped) {

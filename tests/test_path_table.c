@@ -208,6 +208,8 @@ static void test_stopped_path_and_threads(void **state) {
     mft__muller_path_view(f->table_path, &view);
     const size_t sw = view.switch_index;
     assert_true(sw > 2 && sw + 4 < count);
+    /* the stop above is in phase D: the nodes after it, and phase A's, are not made */
+    assert_true(part <= sw);
     for (int w = 0; w < 4; ++w) {
         /* above the start (the whole path), in phase D, in phase A, at its last nodes */
         const double top = w == 0   ? whole_d[0] + 1.0
@@ -232,6 +234,17 @@ static void test_stopped_path_and_threads(void **state) {
         assert_memory_equal(a + first, whole_a + first, (upto - first) * sizeof(double));
         assert_memory_equal(d + first, whole_d + first, (upto - first) * sizeof(double));
     }
+    /* a window from phase D to a stop in phase A: the same bits to the first node below it */
+    const double stop_a = 0.5 * (whole_d[sw + 2] + whole_d[sw + 3]);
+    size_t first = SIZE_MAX;
+    assert_int_equal(mft__path_table_path_from(t2, f->table_path, K, a_s, d_s,
+                                               0.5 * (whole_d[1] + whole_d[2]), stop_a, &first),
+                     MFT_OK);
+    const size_t got = mft_muller_path_nodes(f->table_path, &a, &d);
+    assert_int_equal(first, 1);
+    assert_int_equal(got, sw + 4);
+    assert_memory_equal(a + 1, whole_a + 1, (got - 1) * sizeof(double));
+    assert_memory_equal(d + 1, whole_d + 1, (got - 1) * sizeof(double));
     free(whole_a);
     free(whole_d);
     mft__path_table_free(t1);
