@@ -8,7 +8,8 @@
 # 1e-13 (the accuracy baseline); --paths (auto, direct, tabulated) and --path-memory are
 # passed to mft run (--path-memory 0: the paths always streamed).
 # Default N: 1000 10000 100000. RSS/cap is the peak RSS over the caps (the asperity list
-# itself is 32 bytes a cap).
+# itself is 32 bytes a cap). "visco paths": tabulated or integrated (summary.json's
+# muller_paths: a table refused in auto mode makes a run several times slower).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 mft=${MFT:-build/mft}
@@ -29,8 +30,8 @@ done
 [ ${#sizes[@]} -gt 0 ] || sizes=(1000 10000 100000)
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-printf '| caps | contacts | wall (s, median of %s) | peak RSS (MB) | RSS/cap (B) | contacts/s | pull-off elastic (N) | pull-off visco (N) | H visco (J) |\n' "$repeat"
-printf '|---|---|---|---|---|---|---|---|---|\n'
+printf '| caps | contacts | wall (s, median of %s) | peak RSS (MB) | RSS/cap (B) | contacts/s | pull-off elastic (N) | pull-off visco (N) | H visco (J) | visco paths |\n' "$repeat"
+printf '|---|---|---|---|---|---|---|---|---|---|\n'
 for n in "${sizes[@]}"; do
     side=$(python3 -c "print(($n / 2e7) ** 0.5)")
     fmax=$(python3 -c "print(2e-4 * $n)")
@@ -76,6 +77,6 @@ runs = d["runs"]
 el = [r for r in runs if r["unloading"] == "elastic"][0]
 ve = [r for r in runs if r["unloading"] == "viscoelastic"][0]
 c = el["contacts_at_max"]
-print(f"| {n} | {c} | {t:.2f} | {rss/1024:.0f} | {rss*1024/n:.0f} | {c/t:.3g} | {el['pull_off_N']:.12g} | {ve['pull_off_N']:.12g} | {ve['hysteresis_J']:.12g} |")
+print(f"| {n} | {c} | {t:.2f} | {rss/1024:.0f} | {rss*1024/n:.0f} | {c/t:.3g} | {el['pull_off_N']:.12g} | {ve['pull_off_N']:.12g} | {ve['hysteresis_J']:.12g} | {ve['muller_paths']} |")
 PY
 done

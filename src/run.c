@@ -315,14 +315,18 @@ static mft_status write_mean_curves(const char *path, kept_curves *kc, unsigned 
 }
 
 /* A cycle's numbers as kept in a unit blob: the scalars of the statistics and what else its
- * run object shows (the probe's load, approach and smooth-lens values; NaN without a probe). */
+ * run object shows (the probe's load, approach and smooth-lens values; NaN without a probe;
+ * how the Muller paths were obtained: NaN for an elastic unloading). */
 typedef struct {
     cycle_scalars s;
     double max_load_N;
     double probe_load_N, probe_delta_m, probe_smooth_area_m2, probe_smooth_contact_line_m;
+    double paths_tabulated;  /* 1: from a table, 0: each integrated */
+    double table_paths;      /* integrated to build and check the table */
+    double integration_steps; /* of the contacts' own integrated paths */
 } cycle_record;
 #define RECORD_DOUBLES (sizeof(cycle_record) / sizeof(double))
-_Static_assert(sizeof(cycle_record) == 20 * sizeof(double), "a cycle record is 20 doubles");
+_Static_assert(sizeof(cycle_record) == 23 * sizeof(double), "a cycle record is 23 doubles");
 
 static void add_run_json(cJSON *runs, const mft_scenario *sc, unsigned k,
                          const unloading_spec *spec, const cycle_record *r, const char *curve_rel,
@@ -358,6 +362,16 @@ static void add_run_json(cJSON *runs, const mft_scenario *sc, unsigned k,
     } else {
         cJSON_AddNullToObject(run, "hysteresis_elastic_J");
         cJSON_AddNullToObject(run, "hysteresis_viscous_J");
+    }
+    if (spec->mode == MFT_UNLOADING_VISCOELASTIC) {
+        cJSON_AddStringToObject(run, "muller_paths",
+                                r->paths_tabulated != 0.0 ? "tabulated" : "integrated");
+        add_number(run, "muller_table_paths", r->table_paths, bad);
+        add_number(run, "muller_integration_steps", r->integration_steps, bad);
+    } else {
+        cJSON_AddNullToObject(run, "muller_paths");
+        cJSON_AddNullToObject(run, "muller_table_paths");
+        cJSON_AddNullToObject(run, "muller_integration_steps");
     }
     if (sc->output.has_probe_load) {
         cJSON *p = cJSON_AddObjectToObject(run, "probe");
@@ -559,7 +573,7 @@ const char *mft_study_work_dir(const mft_study *st) {
 
 /* ---- unit blobs -------------------------------------------------------------------------
  * Native byte order (checked), every length explicit:
- *   "MFTUNIT1", u64 byte-order mark, u64 fingerprint hash, u64 unit, u64 cycles, u64 flags
+ *   "MFTUNIT2", u64 byte-order mark, u64 fingerprint hash, u64 unit, u64 cycles, u64 flags
  *   (UNIT_CURVES: with the curves as doubles; UNIT_TEXTS_APART: the texts are files of their
  *   own); per cycle: RECORD_DOUBLES doubles, u64 length + curve file text, and with curves per
  *   branch (loading, unloading) u64 n + 5n doubles (Δ, F, A, L, N); then u64 length + surface
@@ -568,7 +582,7 @@ const char *mft_study_work_dir(const mft_study *st) {
  * r<k>_F<i>_<mode>.csv and r<k>.csv (the very files of the output folder, hard-linked into it
  * at assembly: no copy), and r<k>_F<i>.unit keeps the rest with the texts' lengths only,
  * written last: a unit is done when its .unit file is there. */
-static const char UNIT_MAGIC[8] = {'M', 'F', 'T', 'U', 'N', 'I', 'T', '1'};
+static const char UNIT_MAGIC[8] = {'M', 'F', 'T', 'U', 'N', 'I', 'T', '2'};
 #define UNIT_BYTE_ORDER 0x0102030405060708ull
 #define UNIT_CURVES 1u
 #define UNIT_TEXTS_APART 2u
@@ -777,7 +791,8 @@ static mft_status compute_unit(const mft_study *st, size_t unit, const mft_conta
         if (st->specs[u].mode == MFT_UNLOADING_ELASTIC) elastic_H = U.hysteresis_J;
         char name[128];
         cycle_file_name(st, k, i, u, name, sizeof name);
-        const int split = st->specs[u].mode == MFT_UNLOADING_VISCOELASTIC && st->has_elastic;
+        const int visco = st->specs[u].mode == MFT_UNLOADING_VISCOELASTIC;
+        const int split = visco && st->has_elastic;
         const cycle_record rec = {
             {
                 L.delta_max_m,
@@ -801,6 +816,9 @@ static mft_status compute_unit(const mft_study *st, size_t unit, const mft_conta
             has_probe ? probe.delta_m : NAN,
             has_probe ? probe.smooth_area_m2 : NAN,
             has_probe ? probe.smooth_contact_line_m : NAN,
+            visco ? (double)U.paths_tabulated : NAN,
+            visco ? (double)U.reference_paths : NAN,
+            visco ? (double)U.integration_steps : NAN,
         };
         /* the run object is checked here, where the failure can name its cycle */
         int bad = 0;

@@ -200,12 +200,20 @@ static void test_run_rough_scenario(void **state) {
     cJSON_ArrayForEach(run, cJSON_GetObjectItem(root, "runs")) {
         const int visco = strcmp(cJSON_GetObjectItem(run, "unloading")->valuestring, "viscoelastic") == 0;
         const cJSON *hv = cJSON_GetObjectItem(run, "hysteresis_viscous_J");
+        const cJSON *paths = cJSON_GetObjectItem(run, "muller_paths");
         if (visco) {
             assert_true(fabs(num(run, "hysteresis_J") - num(run, "hysteresis_elastic_J") -
                              num(run, "hysteresis_viscous_J")) < 1e-12 * num(run, "hysteresis_J"));
             assert_true(num(run, "hysteresis_viscous_J") > num(run, "hysteresis_elastic_J"));
+            /* too few contacts for a table (auto): each path integrated */
+            assert_true(cJSON_IsString(paths));
+            assert_string_equal(paths->valuestring, "integrated");
+            assert_true(num(run, "muller_table_paths") == 0.0);
+            assert_true(num(run, "muller_integration_steps") > 10.0 * num(run, "contacts_at_max"));
         } else {
             assert_true(cJSON_IsNull(hv));
+            assert_true(cJSON_IsNull(paths));
+            assert_true(cJSON_IsNull(cJSON_GetObjectItem(run, "muller_integration_steps")));
         }
         assert_true(num(run, "contacts_at_max") > 5);
     }
@@ -269,6 +277,38 @@ static void test_run_rough_scenario(void **state) {
 
 /* mft plot on a run folder: every figure as PNG and PDF, and its script; without gnuplot on
  * PATH a clear message and a non-zero exit, the scripts written anyway. */
+/* --paths tabulated: summary.json says the paths came from a table, how many paths the table
+ * integrated, and that no contact's own path was; its results within the tolerance's reach of
+ * --paths direct. */
+static void test_run_paths_reported(void **state) {
+    (void)state;
+    char args[2048], out[8192], path[1024];
+    const char *shrink = "--set surface.side='5 mm' --set protocol.unloading=viscoelastic -q";
+    cJSON *runs[2];
+    const char *modes[2] = {"tabulated", "direct"};
+    for (int m = 0; m < 2; ++m) {
+        snprintf(args, sizeof args, "run examples/paper/sigma5.ini %s --paths %s -o '%s/pm%d'",
+                 shrink, modes[m], support_tmp, m);
+        assert_int_equal(run_mft(args, out, sizeof out), 0);
+        snprintf(path, sizeof path, "%s/pm%d/summary.json", support_tmp, m);
+        char *text = support_read_file(path);
+        runs[m] = cJSON_Parse(text);
+        free(text);
+        assert_non_null(runs[m]);
+    }
+    const cJSON *t = cJSON_GetArrayItem(cJSON_GetObjectItem(runs[0], "runs"), 0);
+    const cJSON *d = cJSON_GetArrayItem(cJSON_GetObjectItem(runs[1], "runs"), 0);
+    assert_string_equal(cJSON_GetObjectItem(t, "muller_paths")->valuestring, "tabulated");
+    assert_true(num(t, "muller_table_paths") >= 37.0); /* a panel's references at least */
+    assert_true(num(t, "muller_integration_steps") == 0.0);
+    assert_string_equal(cJSON_GetObjectItem(d, "muller_paths")->valuestring, "integrated");
+    assert_true(num(d, "muller_table_paths") == 0.0);
+    assert_true(num(d, "muller_integration_steps") > 10.0 * num(d, "contacts_at_max"));
+    assert_true(fabs(num(t, "pull_off_N") - num(d, "pull_off_N")) <= 1e-8 * num(d, "pull_off_N"));
+    cJSON_Delete(runs[0]);
+    cJSON_Delete(runs[1]);
+}
+
 static void test_plot(void **state) {
     (void)state;
     char args[2048], out[8192], path[1024];
@@ -463,6 +503,7 @@ int main(void) {
         cmocka_unit_test(test_set_override),
         cmocka_unit_test(test_bad_scenario),
         cmocka_unit_test(test_run_rough_scenario),
+        cmocka_unit_test(test_run_paths_reported),
         cmocka_unit_test(test_plot),
         cmocka_unit_test(test_output_folder_safety),
         cmocka_unit_test(test_paper),
