@@ -1630,6 +1630,72 @@ static size_t first_interval(const mft_contact *c, size_t ja, size_t jb, size_t 
  * left from K − 1 tile the range, each bounded once (about log2 K bounds), and those whose bound
  * reaches the target are searched, leftmost first: the same interval, in half the bounds. */
 #define MAX_WINDOWS 64 /* > log2 of any count of asperities */
+
+/* Contact i's equilibrium load at approach x (>= g_i). */
+static double load_at(const mft_contact *c, size_t i, double x) {
+    const double d_bar = (x - c->gap_m[i]) / c->delta0_m[i];
+    return c->F0_N[i] * mft_jkr_load_bar(jkr_a_bar(c, d_bar), d_bar);
+}
+
+/* The slope of contact i's chord from its jump-in (g_i, F̄ = −8/9) to x (0 at x = g_i). */
+static double chord_slope(const mft_contact *c, size_t i, double x, double F) {
+    const double run = x - c->gap_m[i];
+    return run > 0.0 ? (F - c->F0_N[i] * MFT_JKR_F_JUMP_IN) / run : 0.0;
+}
+
+/* Upper bounds of load_bound over every window [lo_w, hi_w] (tiling [0, K − 1] leftwards from
+ * K − 1) from one evaluation of each contact at x, the known crossing: 0 if the block vectors
+ * are too narrow for them. The equilibrium load of a contact is convex in Δ from its jump-in
+ * on (dF̄/dδ̄ = 6s²(2s³ − 1)/(6s³ − 1) with s = ā^(1/2) rises with s: its derivative has the
+ * sign of 12s⁶ − 2s³ + 1 > 0), so below x it lies under its chord from (g_i, −8/9 F0_i):
+ * F_i(r) <= F_i(x) + (r − x) B_i for r in [g_i, x], and F_i(r) <= F_i(x) (it rises). A window's
+ * bound is then sums up to its ends, from per-window sums: those windows far below x are
+ * excluded without the exact bound's pass over their contacts (at 10^6 caps all 20 of them),
+ * and the search (first_interval) is the same. A margin of 1e-12 of the sums' magnitudes covers
+ * their rounding. */
+#define CHORD_FIELDS 4 /* Σ F_i(x), Σ B_i, Σ max(F_i(x), 0), Σ |F_i(x)| */
+static int chord_bounds(const mft_contact *c, size_t K, double x, const size_t *lo_w,
+                        const size_t *hi_w, int windows, double *bound) {
+    const size_t width = CHORD_FIELDS * (size_t)windows;
+    if (windows == 0 || width > c->vector_width) return 0;
+    const long blocks = (long)own_blocks(c);
+#pragma omp parallel for schedule(dynamic, 1) if (blocks > 1)
+    for (long lb = 0; lb < blocks; ++lb) {
+        size_t lo, hi;
+        block_range(c, (size_t)lb, K, &lo, &hi);
+        double *v = c->partials + (size_t)lb * width;
+        for (size_t q = 0; q < width; ++q) v[q] = 0.0;
+        for (int w = 0; w < windows; ++w) {
+            const size_t a = lo_w[w] > lo ? lo_w[w] : lo, b = hi_w[w] + 1 < hi ? hi_w[w] + 1 : hi;
+            double *vw = v + CHORD_FIELDS * (size_t)w;
+            for (size_t i = a; i < b; ++i) {
+                const double F = load_at(c, i, x);
+                vw[0] += F;
+                vw[1] += chord_slope(c, i, x, F);
+                vw[2] += fmax(F, 0.0);
+                vw[3] += fabs(F);
+            }
+        }
+    }
+    double sums[CHORD_FIELDS * MAX_WINDOWS];
+    sum_blocks(c, c->partials, width, sums);
+    double magnitude = 0.0;
+    for (int w = 0; w < windows; ++w) magnitude += sums[CHORD_FIELDS * w + 3];
+    /* the contacts up to and including window w's first: those of the windows left of it
+     * (PF, PB) and that contact itself; the window's others count max(F_i(x), 0) */
+    double PF = 0.0, PB = 0.0;
+    for (int w = windows - 1; w >= 0; --w) {
+        const double *sw = sums + CHORD_FIELDS * w;
+        const double F = load_at(c, lo_w[w], x), B = chord_slope(c, lo_w[w], x, F);
+        const double r = c->gap_m[hi_w[w] + 1]; /* the window's right end (<= x) */
+        const double U = PF + F + (r - x) * (PB + B) + (sw[2] - fmax(F, 0.0));
+        bound[w] = U + 1e-12 * (magnitude + fabs(r - x) * fabs(PB + B));
+        PF += sw[0];
+        PB += sw[1];
+    }
+    return 1;
+}
+
 static size_t first_interval_before(const mft_contact *c, size_t K, double x, double target) {
     size_t lo_w[MAX_WINDOWS], hi_w[MAX_WINDOWS];
     int windows = 0;
@@ -1639,7 +1705,10 @@ static size_t first_interval_before(const mft_contact *c, size_t K, double x, do
         hi_w[windows++] = hi - 1;
         hi = lo;
     }
+    double chord[MAX_WINDOWS];
+    const int chords = chord_bounds(c, K, x, lo_w, hi_w, windows, chord);
     for (int w = windows - 1; w >= 0; --w) {
+        if (chords && chord[w] < target) continue; /* below the target throughout */
         const size_t k = first_interval(c, lo_w[w], hi_w[w], K, x, target);
         if (k != SIZE_MAX) return k;
     }
