@@ -227,19 +227,52 @@ static double field_at(const mft__path_table *t, const panel *p, size_t f, const
 }
 
 /* out[i] = field_at(f0 + i) for i < count, the same sums in the same order (the same bits),
- * accumulated a reference at a time: independent sums over contiguous memory (with AVX2 where
- * the processor has it: a fifth of a 10^6-cap cycle's path synthesis). */
-MFT__AVX2_CLONES static void fields_at(const mft__path_table *t, const panel *p, size_t f0, size_t count,
-                      const double *w, double *restrict out) {
+ * accumulated a reference at a time over contiguous memory (with AVX2 where the processor has
+ * it). Sixteen fields at a time (four vectors of four), then four, then one, stay in
+ * registers over all the references: summed in out[] itself, every reference cost a load and
+ * a store of each field, and the stores bound the loop (the synthesis's largest part). Each
+ * sum is a product then an addition a reference, in the references' order, as field_at's. */
+#if defined(__GNUC__)
+typedef double fields_vector __attribute__((vector_size(4 * sizeof(double))));
+/* the same, as it lies in the table: aligned as a double, and read through a double's type */
+typedef double fields_vector_u
+    __attribute__((vector_size(4 * sizeof(double)), aligned(sizeof(double)), may_alias));
+#define FIELDS_BLOCK 16
+#else
+#define FIELDS_BLOCK 0
+#endif
+MFT__AVX2_CLONES static void fields_at(const mft__path_table *t, const panel *p, size_t f0,
+                                       size_t count, const double *w, double *restrict out) {
     const size_t nf = fields_of(p);
-    for (size_t i = 0; i < count; ++i) out[i] = 0.0;
-    for (size_t r = 0; r < t->refs; ++r) {
-        const double wr = w[r];
-        const double *restrict row = p->values + r * nf + f0;
-        /* -O2's cost model would not vectorise a loop of unknown length; each out[i] is its own
-         * sum, so vectorising does not reorder any */
-#pragma omp simd
-        for (size_t i = 0; i < count; ++i) out[i] += wr * row[i];
+    const double *values = p->values + f0;
+    size_t i0 = 0;
+#if FIELDS_BLOCK > 0
+    for (; i0 + FIELDS_BLOCK <= count; i0 += FIELDS_BLOCK) {
+        fields_vector a0 = {0.0, 0.0, 0.0, 0.0}, a1 = a0, a2 = a0, a3 = a0;
+        for (size_t r = 0; r < t->refs; ++r) {
+            const double wr = w[r];
+            const fields_vector_u *row = (const fields_vector_u *)(values + r * nf + i0);
+            a0 += wr * row[0];
+            a1 += wr * row[1];
+            a2 += wr * row[2];
+            a3 += wr * row[3];
+        }
+        memcpy(out + i0, &a0, sizeof a0);
+        memcpy(out + i0 + 4, &a1, sizeof a1);
+        memcpy(out + i0 + 8, &a2, sizeof a2);
+        memcpy(out + i0 + 12, &a3, sizeof a3);
+    }
+    for (; i0 + 4 <= count; i0 += 4) { /* then four at a time */
+        fields_vector a = {0.0, 0.0, 0.0, 0.0};
+        for (size_t r = 0; r < t->refs; ++r)
+            a += w[r] * *(const fields_vector_u *)(values + r * nf + i0);
+        memcpy(out + i0, &a, sizeof a);
+    }
+#endif
+    for (; i0 < count; ++i0) { /* and one at a time */
+        double a = 0.0;
+        for (size_t r = 0; r < t->refs; ++r) a += w[r] * values[r * nf + i0];
+        out[i0] = a;
     }
 }
 
