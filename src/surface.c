@@ -373,14 +373,40 @@ static int is_clear(const placed_cap *placed, const grid_cell *gc, double x, dou
     return 1;
 }
 
-/* Cap k (already in placed) into grid cell gc. */
-static void cell_add(placed_cap *placed, grid_cell *gc, size_t k) {
-    if (cell_empty(gc)) {
+/* The grid again for the clearances (rsa_clearance), in the same 32 bytes a cell: its first
+ * two caps inline, in single precision (centre from the cell's corner, base), and from its
+ * third on the list of grid_cell.more. At 2e7 caps per m² a cell holds 0.7 caps on average and
+ * often two: with one inline, the second was a dependent miss into placed[] (half the
+ * clearances' time at 10^6 caps). The clearances then err by at most CLEARANCE_ERROR cells
+ * (offsets and bases rounded to float: half an ulp of the cell and of the base, √2 for the
+ * distance), which the placement adds to its margin: the decisions stay exact. */
+typedef struct {
+    float dx_m[2], dy_m[2], base_m[2]; /* base_m < 0: the slot is empty */
+    size_t more;                       /* from the third cap: grid_cell.more, or CELL_EMPTY */
+} fast_cell;
+#define CLEARANCE_ERROR (4.0 * 0x1p-24)
+
+/* The corner of cell column or row i: where a fast_cell's offsets start. */
+static double cell_corner(size_t i, double half, double cell) { return -half + (double)i * cell; }
+
+/* Cap k (already in placed) into grid cell c of both grids. */
+static void cell_add(placed_cap *placed, grid_cell *cells, fast_cell *fast, size_t g,
+                     double half, double cell, size_t c, size_t k) {
+    grid_cell *gc = &cells[c];
+    fast_cell *fc = &fast[c];
+    const int slot = cell_empty(gc) ? 0 : fc->base_m[1] < 0.0f ? 1 : 2;
+    if (slot < 2) {
+        fc->dx_m[slot] = (float)(placed[k].x_m - cell_corner(c % g, half, cell));
+        fc->dy_m[slot] = (float)(placed[k].y_m - cell_corner(c / g, half, cell));
+        fc->base_m[slot] = (float)placed[k].base_m;
+    }
+    if (slot == 0) {
         *gc = (grid_cell){placed[k].x_m, placed[k].y_m, placed[k].base_m, CELL_EMPTY};
         return;
     }
     placed[k].next = gc->more;
     gc->more = k;
+    if (slot == 2) fc->more = k; /* the list's second (the cell's) is visited twice: harmless */
 }
 
 /* A candidate position drawn ahead of its placement, its cell, and its clearance: the largest
@@ -464,8 +490,8 @@ static int tighten(double x, double y, double qx, double qy, double qb, double e
     return *clearance < enough_m;
 }
 
-static double rsa_clearance(const placed_cap *placed, const grid_cell *cells, size_t g,
-                            const rsa_candidate *cd, double enough_m) {
+static double rsa_clearance(const placed_cap *placed, const fast_cell *cells, size_t g,
+                            double half, double cell, const rsa_candidate *cd, double enough_m) {
     double clearance = INFINITY;
     size_t x0, x1, y0, y1;
     around(cd, g, &x0, &x1, &y0, &y1);
@@ -474,12 +500,14 @@ static double rsa_clearance(const placed_cap *placed, const grid_cell *cells, si
         for (size_t jy = y0; jy <= y1; ++jy)
             for (size_t ix = x0; ix <= x1; ++ix) {
                 if ((ix == cd->cx && jy == cd->cy) != (pass == 0)) continue;
-                const grid_cell *gc = &cells[jy * g + ix];
-                if (cell_empty(gc)) continue;
-                if (tighten(cd->x_m, cd->y_m, gc->x_m, gc->y_m, gc->base_m, enough_m,
-                            &clearance))
-                    return clearance; /* fits no cap */
-                for (size_t q = gc->more; q != CELL_EMPTY; q = placed[q].next)
+                const fast_cell *fc = &cells[jy * g + ix];
+                if (!(fc->base_m[0] >= 0.0f)) continue;
+                const double ox = cell_corner(ix, half, cell), oy = cell_corner(jy, half, cell);
+                for (int q = 0; q < 2 && fc->base_m[q] >= 0.0f; ++q)
+                    if (tighten(cd->x_m, cd->y_m, ox + fc->dx_m[q], oy + fc->dy_m[q],
+                                fc->base_m[q], enough_m, &clearance))
+                        return clearance; /* fits no cap */
+                for (size_t q = fc->more; q != CELL_EMPTY; q = placed[q].next)
                     if (tighten(cd->x_m, cd->y_m, placed[q].x_m, placed[q].y_m,
                                 placed[q].base_m, enough_m, &clearance))
                         return clearance;
@@ -490,7 +518,7 @@ static double rsa_clearance(const placed_cap *placed, const grid_cell *cells, si
 /* Asks for the three rows of cells candidate cd's clearance will read (RSA_PREFETCH candidates
  * ahead: the misses of several candidates then overlap). */
 #define RSA_PREFETCH 8
-static void rsa_prefetch(const grid_cell *cells, size_t g, const rsa_candidate *cd) {
+static void rsa_prefetch(const fast_cell *cells, size_t g, const rsa_candidate *cd) {
 #if defined(__GNUC__)
     size_t x0, x1, y0, y1;
     around(cd, g, &x0, &x1, &y0, &y1);
@@ -545,7 +573,7 @@ static void rsa_cell(rsa_candidate *cd, double half, double cell, size_t g) {
  * claims them next (*claimed: the first not claimed), prefetched RSA_PREFETCH ahead within a
  * claim. */
 #define RSA_CLAIM 256
-static void rsa_clearances(const placed_cap *placed, const grid_cell *cells, size_t g,
+static void rsa_clearances(const placed_cap *placed, const fast_cell *cells, size_t g,
                            double half, double cell, rsa_candidate *batch, double enough_m,
                            size_t *claimed) {
     for (;;) {
@@ -566,7 +594,8 @@ static void rsa_clearances(const placed_cap *placed, const grid_cell *cells, siz
                 rsa_cell(&batch[j + RSA_PREFETCH], half, cell, g);
                 rsa_prefetch(cells, g, &batch[j + RSA_PREFETCH]);
             }
-            batch[j].clearance_m = rsa_clearance(placed, cells, g, &batch[j], enough_m);
+            batch[j].clearance_m =
+                rsa_clearance(placed, cells, g, half, cell, &batch[j], enough_m);
         }
     }
 }
@@ -595,6 +624,7 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     rsa_candidate *batch = malloc(2 * RSA_BATCH * sizeof *batch); /* two batches */
     batch_cells *bc = malloc(2 * sizeof *bc);                    /* their placed caps */
     grid_cell *cells = NULL;
+    fast_cell *fast = NULL;
     if (surf == NULL || base == NULL || placed == NULL || batch == NULL || bc == NULL) goto nomem;
     for (int t = 0; t < 2; ++t) {
         for (size_t h = 0; h < RSA_BATCH_SLOTS; ++h) bc[t].cell[h] = CELL_EMPTY;
@@ -639,19 +669,25 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     const double cell = side / g_real;
     /* aligned to cache lines: a row of three cells then spans two */
     cells = mft__alloc_large(g * g * sizeof *cells);
-    if (cells == NULL) goto nomem;
-    for (size_t c = 0; c < g * g; ++c) cells[c] = (grid_cell){0.0, 0.0, -1.0, CELL_EMPTY};
+    fast = mft__alloc_large(g * g * sizeof *fast);
+    if (cells == NULL || fast == NULL) goto nomem;
+    for (size_t c = 0; c < g * g; ++c) {
+        cells[c] = (grid_cell){0.0, 0.0, -1.0, CELL_EMPTY};
+        fast[c] = (fast_cell){{0.0f, 0.0f}, {0.0f, 0.0f}, {-1.0f, -1.0f}, CELL_EMPTY};
+    }
 
     /* step 2: positions, from candidates drawn RSA_BATCH at a time (rsa_clearance). While
      * batch B is decided in order, the next one is drawn and its clearances computed against
      * the grid, which holds the caps of the batches before B (batch B − 1's are added when B
      * starts; B's own wait in bc): the decisions' serial part overlaps the parallel one. */
-    const double enough_m = b_min - tie_margin * b_max;
+    /* the clearances' rounding (fast_cell) widens the decisions' margin */
+    const double margin = tie_margin * b_max + CLEARANCE_ERROR * cell;
+    const double enough_m = b_min - margin;
     const int parallel = n >= RSA_PARALLEL_CAPS;
     size_t claimed = 0;
     rsa_draw(rng, side, batch);
 #pragma omp parallel if (parallel)
-    rsa_clearances(placed, cells, g, half, cell, batch, enough_m, &claimed);
+    rsa_clearances(placed, fast, g, half, cell, batch, enough_m, &claimed);
     size_t k = 0;
     int attempts = 0, failed = 0;
     for (size_t B = 0; k < n; ++B) {
@@ -659,7 +695,7 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
         rsa_candidate *next_batch = batch + ((B + 1) & 1) * RSA_BATCH;
         batch_cells *prev = &bc[(B + 1) & 1], *cur = &bc[B & 1];
         for (size_t q = prev->first_cap; q < k; ++q)
-            cell_add(placed, &cells[prev->cap_cell[q - prev->first_cap]], q);
+            cell_add(placed, cells, fast, g, half, cell, prev->cap_cell[q - prev->first_cap], q);
         batch_cells_clear(cur, k);
         claimed = 0;
         int drawn = 0;
@@ -684,8 +720,7 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
                     ++attempts;
                     const rsa_candidate *cd = &cur_batch[j];
                     const double b = base[k];
-                    if (!rsa_clear(placed, cells, g, prev, cur, cd, b, tie_margin * b_max))
-                        continue;
+                    if (!rsa_clear(placed, cells, g, prev, cur, cd, b, margin)) continue;
                     surf->x_m[k] = cd->x_m;
                     surf->y_m[k] = cd->y_m;
                     placed[k] = (placed_cap){cd->x_m, cd->y_m, b, CELL_EMPTY};
@@ -698,7 +733,7 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
 #pragma omp atomic read seq_cst
                 ready = drawn;
             }
-            rsa_clearances(placed, cells, g, half, cell, next_batch, enough_m, &claimed);
+            rsa_clearances(placed, fast, g, half, cell, next_batch, enough_m, &claimed);
         }
         if (failed) {
             mft__error_set(err, MFT_ERR_RANGE,
@@ -711,6 +746,7 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
         }
     }
     surf->count = n;
+    free(fast);
     free(cells);
     free(bc);
     free(batch);
@@ -720,6 +756,7 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
 nomem:
     mft__error_set(err, MFT_ERR_NOMEM, "surface: out of memory for %zu random caps", n);
 fail:
+    free(fast);
     free(cells);
     free(bc);
     free(batch);
