@@ -1715,23 +1715,79 @@ static size_t first_interval_before(const mft_contact *c, size_t K, double x, do
     return SIZE_MAX;
 }
 
+/* The equilibrium load at Δ and its slope dF/dΔ over every asperity that touches there (the
+ * search's passes: the load alone, with the slope, dF̄/dδ̄ = 6s²(2s³ − 1)/(6s³ − 1) for
+ * s = ā^(1/2), finite from the jump-in on, where s³ >= 2/3). */
+static void load_and_slope(const mft_contact *c, double delta_m, double *F, double *S) {
+    const long blocks = (long)own_blocks(c);
+#pragma omp parallel for schedule(dynamic, 1) if (blocks > 1)
+    for (long lb = 0; lb < blocks; ++lb) {
+        size_t lo, hi;
+        block_range(c, (size_t)lb, c->count, &lo, &hi);
+        double f = 0.0, k = 0.0;
+        for (size_t i = lo; i < hi && c->gap_m[i] <= delta_m; ++i) {
+            const double d_bar = (delta_m - c->gap_m[i]) / c->delta0_m[i];
+            const double s = mft__jkr_s_from_table(c->jkr_table, d_bar), a_bar = s * s;
+            const double s3 = a_bar * s;
+            f += c->F0_N[i] * mft_jkr_load_bar(a_bar, d_bar);
+            k += c->F0_N[i] * 6.0 * a_bar * (2.0 * s3 - 1.0) / (c->delta0_m[i] * (6.0 * s3 - 1.0));
+        }
+        c->partials[2 * lb] = f;
+        c->partials[2 * lb + 1] = k;
+    }
+    double sums[2];
+    sum_blocks(c, c->partials, 2, sums);
+    *F = sums[0];
+    *S = sums[1];
+}
+
+/* A crossing of target_N in (lo, hi], where F(lo) < target <= F(hi) = F_hi with slope S_hi:
+ * Newton's method from the right end. Between jump-ins the load is a sum of convex functions
+ * (chord_bounds), so from the right Newton's iterates stay at or right of that interval's
+ * crossing and converge to it quadratically; one that lands below the target (it crossed a
+ * jump-in) becomes the left end, and the next step bisects. Ends when a step is below 1e-15
+ * of Δ: the right end, where F >= target, to that precision (6 evaluations at 10^6 caps, where
+ * Brent's method made 15). */
+static int newton_crossing(const mft_contact *c, double target, double lo, double hi,
+                           double F_hi, double S_hi, double *x) {
+    int bisect = 0;
+    for (int it = 0; it < ROOT_MAX_ITER; ++it) {
+        double next = bisect || !(S_hi > 0.0) ? 0.5 * (lo + hi) : hi - (F_hi - target) / S_hi;
+        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+        if (!(hi - next > 1e-15 * fabs(hi))) break;
+        double F, S;
+        load_and_slope(c, next, &F, &S);
+        bisect = !(F >= target);
+        if (bisect) {
+            lo = next;
+        } else {
+            hi = next;
+            F_hi = F;
+            S_hi = S;
+        }
+    }
+    *x = hi;
+    return isfinite(hi);
+}
+
 /* First Δ where the equilibrium load reaches target_N.
  *
  * F(Δ) increases between contact events and steps down by 8/9 F0_i when asperity i jumps in
- * at g_i, so a crossing of the whole function (Brent) may not be the first one. The first
- * crossing lies in the first contact interval whose load reaches the target; ranges of
- * intervals are excluded with an upper bound of the load over them (load_bound), so only a
- * few O(N) evaluations are made instead of one per interval (O(N²)). */
+ * at g_i, so a crossing of the whole function (newton_crossing) may not be the first one. The
+ * first crossing lies in the first contact interval whose load reaches the target; ranges of
+ * intervals are excluded with an upper bound of the load over them (chord_bounds, load_bound),
+ * so only a few O(N) evaluations are made instead of one per interval (O(N²)). */
 static mft_status first_approach_at_load(const mft_contact *c, double target_N, double *out_m,
                                          mft_error *err) {
     gsl_root_fsolver *solver = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
     if (solver == NULL) return mft__error_set(err, MFT_ERR_NOMEM, "contact: out of memory");
     mft_status status = MFT_OK;
-    load_target all = {c, c->count, target_N};
     /* a bracket of some crossing: from the first touch, doubling */
     const double lo = c->gap_m[0];
-    double step = c->delta0_m[0], hi = lo + step;
-    for (int it = 0; load_excess(hi, &all) < 0.0; ++it) {
+    double step = c->delta0_m[0], hi = lo + step, F_hi, S_hi;
+    for (int it = 0;; ++it) {
+        load_and_slope(c, hi, &F_hi, &S_hi);
+        if (F_hi >= target_N) break;
         if (it > 400 || !isfinite(hi)) {
             status = mft__error_set(err, MFT_ERR_NUMERIC, "contact: load %g N not reached",
                                     target_N);
@@ -1740,10 +1796,11 @@ static mft_status first_approach_at_load(const mft_contact *c, double target_N, 
         step *= 2.0;
         hi = lo + step;
     }
-    double x;
-    if (load_excess(lo, &all) >= 0.0) {
+    double x, F_lo, S_lo;
+    load_and_slope(c, lo, &F_lo, &S_lo);
+    if (F_lo >= target_N) {
         x = lo;
-    } else if (!brent_root(solver, &all, lo, hi, &x)) {
+    } else if (!newton_crossing(c, target_N, lo, hi, F_hi, S_hi, &x)) {
         status = mft__error_set(err, MFT_ERR_NUMERIC, "contact: no bracket for load %g N",
                                 target_N);
         goto done;
@@ -1751,13 +1808,14 @@ static mft_status first_approach_at_load(const mft_contact *c, double target_N, 
     const size_t K = last_touching(c, x);
     size_t k = first_interval_before(c, K, x, target_N);
     if (k == SIZE_MAX) k = K; /* in x's own interval (reached at its end, x, at the latest) */
-    /* the crossing inside interval k, with its contacts 0..k */
+    /* the crossing inside interval k, with its contacts 0..k: in x's own interval, x itself
+     * (newton_crossing's, at 1e-15 of Δ) unless the interval's start reaches the target */
     load_target lt = {c, k + 1, target_N};
     const double a = c->gap_m[k];
     const double b = k == K ? x : c->gap_m[k + 1];
     if (load_excess(a, &lt) >= 0.0)
         x = a;
-    else if (b > a && load_excess(b, &lt) >= 0.0 && !brent_root(solver, &lt, a, b, &x))
+    else if (k != K && b > a && load_excess(b, &lt) >= 0.0 && !brent_root(solver, &lt, a, b, &x))
         status = mft__error_set(err, MFT_ERR_NUMERIC, "contact: no bracket for load %g N",
                                 target_N);
     *out_m = x;
