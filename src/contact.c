@@ -238,6 +238,11 @@ struct mft_contact {
     struct cluster_tree *clusters; /* one per thread (clustered sums, sample_partials) */
     struct visco_cluster *visco_clusters; /* one per thread (the same on Muller paths) */
     unsigned char *clustered;      /* per own block: its samples are summed by clusters */
+    /* per own block, its viscoelastic cluster's weights (CLUSTER_V) as last computed, for the
+     * contacts [lo, hi) of visco_weights_range[2 lb ..]: the pull-off's window asks for them
+     * again on every level, and they depend on the contacts' gaps and radii alone */
+    double *visco_weights;
+    size_t *visco_weights_range;
     size_t curve_clustered;        /* own blocks the last JKR curve summed by clusters (tests) */
     double *sample_m;        /* work arrays: sample abscissae ... */
     totals *sample_totals;   /* ... and the totals there */
@@ -285,6 +290,8 @@ void mft_contact_free(mft_contact *c) {
         for (int k = 0; k < 2; ++k) free(c->visco_clusters[t].nodes.v[k]);
     free(c->visco_clusters);
     free(c->clustered);
+    free(c->visco_weights);
+    free(c->visco_weights_range);
     free(c->sample_totals);
     free(c->partials);
     free(c->reduced);
@@ -394,7 +401,13 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     c->clusters = calloc((size_t)c->threads, sizeof *c->clusters);
     c->visco_clusters = calloc((size_t)c->threads, sizeof *c->visco_clusters);
     c->clustered = calloc(c->block_end - c->block_first + 1, 1);
-    int clusters_ok = c->clusters != NULL && c->visco_clusters != NULL && c->clustered != NULL;
+    const size_t own = c->block_end - c->block_first + 1;
+    c->visco_weights = malloc(own * CLUSTER_V * sizeof(double));
+    c->visco_weights_range = malloc(2 * own * sizeof(size_t));
+    for (size_t lb = 0; c->visco_weights_range != NULL && lb < 2 * own; ++lb)
+        c->visco_weights_range[lb] = SIZE_MAX; /* none yet */
+    int clusters_ok = c->clusters != NULL && c->visco_clusters != NULL && c->clustered != NULL &&
+                      c->visco_weights != NULL && c->visco_weights_range != NULL;
     for (int t = 0; clusters_ok && t < c->threads; ++t)
         clusters_ok = cluster_tree_alloc(&c->clusters[t], c->block_size < n ? c->block_size : n);
     /* the widest block vector: 4 totals per sample (or zoom point), or one value per block */
@@ -1110,12 +1123,12 @@ static mft__path_view visco_cluster_view(const mft_contact *c, const visco_clust
                             0};
 }
 
-/* The cluster of the active asperities [lo, hi) on the last viscoelastic unloading (their
- * releases known), with thread t's solver, for samples up to x_top: 0 when they are too few,
- * their radii too spread, no sample is far enough above their releases, or a virtual path
+/* The cluster of own block lb's active asperities [lo, hi) on the last viscoelastic unloading
+ * (their releases known), with thread t's solver, for samples up to x_top: 0 when they are too
+ * few, their radii too spread, no sample is far enough above their releases, or a virtual path
  * fails. */
-static int visco_cluster_prepare(const mft_contact *c, size_t lo, size_t hi, double x_top,
-                                 int t, visco_cluster *vc) {
+static int visco_cluster_prepare(const mft_contact *c, size_t lb, size_t lo, size_t hi,
+                                 double x_top, int t, visco_cluster *vc) {
     double r_lo, r_hi;
     if (c->table == NULL || c->direct_samples || hi - lo < 2 * CLUSTER_LEAF ||
         !radii_clusterable(c, lo, hi, &r_lo, &r_hi))
@@ -1139,18 +1152,26 @@ static int visco_cluster_prepare(const mft_contact *c, size_t lo, size_t hi, dou
         vc->a0_m[k] = sc.a0_m;
         vc->F0_N[k] = sc.F0_N;
     }
-    for (int v = 0; v < CLUSTER_V; ++v) vc->w[v] = 0.0;
-    vc->release_lo_m = INFINITY;
-    vc->release_hi_m = -INFINITY;
-    double le[CLUSTER_QE], lt[CLUSTER_QR];
-    for (size_t i = lo; i < hi; ++i) {
-        mft__lobatto_basis(vc->g_m, CLUSTER_QE, c->gap_m[i], le);
-        mft__lobatto_basis(t_pts, CLUSTER_QR, log(c->radius_m[i]), lt);
-        for (int j = 0; j < CLUSTER_QE; ++j)
-            for (int k = 0; k < CLUSTER_QR; ++k) vc->w[j * CLUSTER_QR + k] += le[j] * lt[k];
-        vc->release_lo_m = fmin(vc->release_lo_m, c->release_m[i]);
-        vc->release_hi_m = fmax(vc->release_hi_m, c->release_m[i]);
+    double *cached = c->visco_weights + lb * CLUSTER_V;
+    size_t *range = c->visco_weights_range + 2 * lb;
+    if (range[0] == lo && range[1] == hi) {
+        memcpy(vc->w, cached, sizeof vc->w);
+    } else {
+        for (int v = 0; v < CLUSTER_V; ++v) vc->w[v] = 0.0;
+        double le[CLUSTER_QE], lt[CLUSTER_QR];
+        for (size_t i = lo; i < hi; ++i) {
+            mft__lobatto_basis(vc->g_m, CLUSTER_QE, c->gap_m[i], le);
+            mft__lobatto_basis(t_pts, CLUSTER_QR, log(c->radius_m[i]), lt);
+            for (int j = 0; j < CLUSTER_QE; ++j)
+                for (int k = 0; k < CLUSTER_QR; ++k) vc->w[j * CLUSTER_QR + k] += le[j] * lt[k];
+        }
+        memcpy(cached, vc->w, sizeof vc->w);
+        range[0] = lo;
+        range[1] = hi;
     }
+    vc->release_lo_m = INFINITY;
+    vc->release_hi_m = release_hi;
+    for (size_t i = lo; i < hi; ++i) vc->release_lo_m = fmin(vc->release_lo_m, c->release_m[i]);
     vc->weights = 0;
     for (int v = 0; v < CLUSTER_V; ++v) vc->weights += vc->w[v] != 0.0;
     if ((size_t)vc->weights >= hi - lo) return 0;
@@ -1503,7 +1524,7 @@ static void sample_partials(const mft_contact *c, enum branch b, const double *x
             visco_cluster *vc = &c->visco_clusters[t];
             const double x_top = fmax(xs[0], xs[m - 1]);
             c->clustered[lb] = (unsigned char)(m >= PROXY_MIN_SAMPLES &&
-                                               visco_cluster_prepare(c, lo, hi, x_top, t, vc));
+                                               visco_cluster_prepare(c, lb, lo, hi, x_top, t, vc));
             /* the chunks from the lowest approach up (the cluster's checks, cover) */
             const int down = xs[m - 1] < xs[0];
             for (size_t q = 0; c->clustered[lb] && q < chunks; ++q)
