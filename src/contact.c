@@ -90,53 +90,63 @@ static int compare_key(const void *pa, const void *pb) {
     return (a->index > b->index) - (a->index < b->index); /* stable: same order everywhere */
 }
 
-/* An LSD radix sort of the values' bit patterns (ordered like the values when the sign bit is
- * clear), RADIX_BITS a pass, stable, so that equal values keep their input (index) order. */
-#define RADIX_BITS 16
+/* A finite value's bit pattern, mapped so that unsigned order is the values' order (negative
+ * ones complemented, the others with the sign bit set; −0 taken as +0, as compare_key does). */
+static uint64_t key_bits(double value) {
+    uint64_t bits;
+    if (value == 0.0) value = 0.0;
+    memcpy(&bits, &value, sizeof bits);
+    return bits >> 63 ? ~bits : bits | ((uint64_t)1 << 63);
+}
+
+/* An LSD radix sort of finite values (key_bits), stable, so that equal values keep their input
+ * (index) order: compare_key's order. 8-bit digits below 2^16 keys (a cluster tree's block of
+ * releases, sorted on every elastic sampling: qsort was a third of its tree's build), else
+ * 16-bit ones (the gaps of a whole surface); digits that all keys share move nothing. */
 static int radix_sort_keys(sort_key *keys, sort_key *tmp, size_t n) {
-    size_t *count = malloc(((size_t)1 << RADIX_BITS) * sizeof *count);
+    const int radix = n < ((size_t)1 << 16) ? 8 : 16;
+    const size_t digits = (size_t)1 << radix;
+    size_t small[256];
+    size_t *count = radix == 8 ? small : malloc(digits * sizeof *count);
     if (count == NULL) return 0;
     sort_key *from = keys, *to = tmp;
-    for (int shift = 0; shift < 64; shift += RADIX_BITS) {
-        const uint64_t mask = ((uint64_t)1 << RADIX_BITS) - 1;
-        memset(count, 0, ((size_t)1 << RADIX_BITS) * sizeof *count);
-        for (size_t i = 0; i < n; ++i) {
-            uint64_t bits;
-            memcpy(&bits, &from[i].value, sizeof bits);
-            ++count[(bits >> shift) & mask];
-        }
-        uint64_t first;
-        memcpy(&first, &from[0].value, sizeof first);
-        if (count[(first >> shift) & mask] == n) continue; /* one digit: nothing moves */
+    for (int shift = 0; shift < 64; shift += radix) {
+        const uint64_t mask = digits - 1;
+        memset(count, 0, digits * sizeof *count);
+        for (size_t i = 0; i < n; ++i) ++count[(key_bits(from[i].value) >> shift) & mask];
+        if (count[(key_bits(from[0].value) >> shift) & mask] == n) continue; /* one digit */
         size_t at = 0;
         for (size_t d = 0; d <= mask; ++d) {
             const size_t k = count[d];
             count[d] = at;
             at += k;
         }
-        for (size_t i = 0; i < n; ++i) {
-            uint64_t bits;
-            memcpy(&bits, &from[i].value, sizeof bits);
-            to[count[(bits >> shift) & mask]++] = from[i];
-        }
+        for (size_t i = 0; i < n; ++i) to[count[(key_bits(from[i].value) >> shift) & mask]++] = from[i];
         sort_key *swap = from;
         from = to;
         to = swap;
     }
     if (from != keys) memcpy(keys, from, n * sizeof *keys);
-    free(count);
+    if (count != small) free(count);
     return 1;
 }
 
+/* keys[0 .. n) by value (then index), tmp[0 .. n) the sort's work space (NULL: qsort). */
+static void sort_keys_with(sort_key *keys, sort_key *tmp, size_t n) {
+    int sortable = n > 0; /* finite: the radix sort's domain */
+    for (size_t i = 0; i < n; ++i) sortable &= isfinite(keys[i].value);
+    if (!sortable || tmp == NULL || !radix_sort_keys(keys, tmp, n))
+        qsort(keys, n, sizeof *keys, compare_key);
+}
+
 void mft__sort_keys(mft__sort_key *keys, size_t n) {
-    int sortable = n > 0; /* finite and >= +0: the radix sort's domain */
-    for (size_t i = 0; i < n; ++i) sortable &= isfinite(keys[i].value) && !signbit(keys[i].value);
-    sort_key *tmp = sortable ? mft__alloc_large(n * sizeof *tmp) : NULL;
-    if (tmp == NULL || !radix_sort_keys(keys, tmp, n)) qsort(keys, n, sizeof *keys, compare_key);
+    sort_key *tmp = n > 0 ? mft__alloc_large(n * sizeof *tmp) : NULL;
+    sort_keys_with(keys, tmp, n);
     free(tmp);
 }
 
 typedef struct cluster_tree {
+    sort_key *keys_tmp;  /* the sort's work space */
     sort_key *keys;      /* the block's contacts by event (the gap on loading, the release on
                           * elastic unloading) */
     cluster_node *nodes; /* nodes[0]: the root */
@@ -153,12 +163,14 @@ static int cluster_nodes_for(size_t n) {
 static int cluster_tree_alloc(cluster_tree *ct, size_t block) {
     ct->capacity = cluster_nodes_for(block);
     ct->keys = malloc(block * sizeof *ct->keys);
+    ct->keys_tmp = malloc(block * sizeof *ct->keys_tmp);
     ct->nodes = malloc((size_t)ct->capacity * sizeof *ct->nodes);
-    return ct->keys != NULL && ct->nodes != NULL;
+    return ct->keys != NULL && ct->keys_tmp != NULL && ct->nodes != NULL;
 }
 
 static void cluster_tree_release(cluster_tree *ct) {
     free(ct->keys);
+    free(ct->keys_tmp);
     free(ct->nodes);
 }
 
@@ -876,10 +888,10 @@ static void lobatto_cosines(int q, double *cos_k) {
 
 /* The events of asperities [lo, hi) on branch b, into keys, sorted. */
 static void cluster_keys(const mft_contact *c, enum branch b, size_t lo, size_t hi,
-                         sort_key *keys) {
+                         sort_key *keys, sort_key *tmp) {
     for (size_t i = lo; i < hi; ++i)
         keys[i - lo] = (sort_key){b == BRANCH_LOADING ? c->gap_m[i] : c->release_m[i], i};
-    if (b != BRANCH_LOADING) qsort(keys, hi - lo, sizeof *keys, compare_key);
+    if (b != BRANCH_LOADING) sort_keys_with(keys, tmp, hi - lo);
 }
 
 /* Whether the radii of asperities [lo, hi) fit the interpolation in ln R (clusters): their
@@ -984,7 +996,7 @@ static void cluster_prepare(const mft_contact *c, enum branch b, size_t lo, size
         ct->delta0_lo_m = fmin(ct->delta0_lo_m, sc.delta0_m);
         ct->delta0_hi_m = fmax(ct->delta0_hi_m, sc.delta0_m);
     }
-    cluster_keys(c, b, lo, hi, ct->keys);
+    cluster_keys(c, b, lo, hi, ct->keys, ct->keys_tmp);
     ct->count = 1;
     cluster_build(ct, 0, 0, hi - lo, cos_e, t_pts, c->radius_m);
 }
