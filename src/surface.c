@@ -671,6 +671,10 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     cells = mft__alloc_large(g * g * sizeof *cells);
     fast = mft__alloc_large(g * g * sizeof *fast);
     if (cells == NULL || fast == NULL) goto nomem;
+    /* in parallel: the first touch of the grids' pages (94 MB at 10^6 caps) is the kernel's
+     * zeroing them, on the thread that touches them */
+    const int parallel = n >= RSA_PARALLEL_CAPS;
+#pragma omp parallel for schedule(static) if (parallel)
     for (size_t c = 0; c < g * g; ++c) {
         cells[c] = (grid_cell){0.0, 0.0, -1.0, CELL_EMPTY};
         fast[c] = (fast_cell){{0.0f, 0.0f}, {0.0f, 0.0f}, {-1.0f, -1.0f}, CELL_EMPTY};
@@ -683,7 +687,6 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     /* the clearances' rounding (fast_cell) widens the decisions' margin */
     const double margin = tie_margin * b_max + CLEARANCE_ERROR * cell;
     const double enough_m = b_min - margin;
-    const int parallel = n >= RSA_PARALLEL_CAPS;
     size_t claimed = 0;
     rsa_draw(rng, side, batch);
 #pragma omp parallel if (parallel)
