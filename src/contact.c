@@ -1780,14 +1780,18 @@ static void load_and_slope(const mft_contact *c, double delta_m, double *F, doub
  * crossing and converge to it quadratically; one that lands below the target (it crossed a
  * jump-in) becomes the left end, and the next step bisects. Ends when a step is below 1e-15
  * of Δ: the right end, where F >= target, to that precision (6 evaluations at 10^6 caps, where
- * Brent's method made 15). */
+ * Brent's method made 15); 0 if it has not after ROOT_MAX_ITER evaluations (every other one
+ * at least a bisection: unreachable for finite ends). */
 static int newton_crossing(const mft_contact *c, double target, double lo, double hi,
                            double F_hi, double S_hi, double *x) {
-    int bisect = 0;
+    int bisect = 0, converged = 0;
     for (int it = 0; it < ROOT_MAX_ITER; ++it) {
         double next = bisect || !(S_hi > 0.0) ? 0.5 * (lo + hi) : hi - (F_hi - target) / S_hi;
         if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
-        if (!(hi - next > 1e-15 * fabs(hi))) break;
+        if (!(hi - next > 1e-15 * fabs(hi))) {
+            converged = 1;
+            break;
+        }
         double F, S;
         load_and_slope(c, next, &F, &S);
         bisect = !(F >= target);
@@ -1800,7 +1804,7 @@ static int newton_crossing(const mft_contact *c, double target, double lo, doubl
         }
     }
     *x = hi;
-    return isfinite(hi);
+    return converged && isfinite(hi);
 }
 
 /* First Δ where the equilibrium load reaches target_N.
@@ -1834,8 +1838,8 @@ static mft_status first_approach_at_load(const mft_contact *c, double target_N, 
     if (F_lo >= target_N) {
         x = lo;
     } else if (!newton_crossing(c, target_N, lo, hi, F_hi, S_hi, &x)) {
-        status = mft__error_set(err, MFT_ERR_NUMERIC, "contact: no bracket for load %g N",
-                                target_N);
+        status = mft__error_set(err, MFT_ERR_NUMERIC,
+                                "contact: the search for load %g N did not converge", target_N);
         goto done;
     }
     const size_t K = last_touching(c, x);

@@ -379,7 +379,9 @@ static int is_clear(const placed_cap *placed, const grid_cell *gc, double x, dou
  * often two: with one inline, the second was a dependent miss into placed[] (half the
  * clearances' time at 10^6 caps). The clearances then err by at most CLEARANCE_ERROR cells
  * (offsets and bases rounded to float: half an ulp of the cell and of the base, √2 for the
- * distance), which the placement adds to its margin: the decisions stay exact. */
+ * distance; a base is at most half a cell, cells being >= 2 b_max, except in a grid of one
+ * cell, where a base larger than √2 cells makes every clearance so negative that no decision
+ * is near a tie), which the placement adds to its margin: the decisions stay exact. */
 typedef struct {
     float dx_m[2], dy_m[2], base_m[2]; /* base_m < 0: the slot is empty */
     size_t more;                       /* from the third cap: grid_cell.more, or CELL_EMPTY */
