@@ -1617,6 +1617,12 @@ static size_t last_touching(const mft_contact *c, double x) {
     return lo;
 }
 
+/* Contact i's equilibrium load at approach x (>= g_i). */
+static double load_at(const mft_contact *c, size_t i, double x) {
+    const double d_bar = (x - c->gap_m[i]) / c->delta0_m[i];
+    return c->F0_N[i] * mft_jkr_load_bar(jkr_a_bar(c, d_bar), d_bar);
+}
+
 /* Upper bound of the equilibrium load over the contact intervals ja .. jb (Δ from g_ja to
  * right): each contact's load grows with Δ, so the contacts touching at g_ja contribute at
  * most their load at right, and those jumping in later at most max(0, their load at right). */
@@ -1628,9 +1634,7 @@ static double load_bound(const mft_contact *c, size_t ja, size_t jb, double righ
         block_range(c, (size_t)lb, jb + 1, &lo, &hi);
         double U = 0.0;
         for (size_t i = lo; i < hi; ++i) {
-            const double d_bar = (right - c->gap_m[i]) / c->delta0_m[i];
-            const double a_bar = jkr_a_bar(c, d_bar);
-            const double F = c->F0_N[i] * mft_jkr_load_bar(a_bar, d_bar);
+            const double F = load_at(c, i, right);
             U += i <= ja ? F : fmax(F, 0.0);
         }
         c->partials[lb] = U;
@@ -1663,12 +1667,6 @@ static size_t first_interval(const mft_contact *c, size_t ja, size_t jb, size_t 
  * left from K − 1 tile the range, each bounded once (about log2 K bounds), and those whose bound
  * reaches the target are searched, leftmost first: the same interval, in half the bounds. */
 #define MAX_WINDOWS 64 /* > log2 of any count of asperities */
-
-/* Contact i's equilibrium load at approach x (>= g_i). */
-static double load_at(const mft_contact *c, size_t i, double x) {
-    const double d_bar = (x - c->gap_m[i]) / c->delta0_m[i];
-    return c->F0_N[i] * mft_jkr_load_bar(jkr_a_bar(c, d_bar), d_bar);
-}
 
 /* The slope of contact i's chord from its jump-in (g_i, F̄ = −8/9) to x (0 at x = g_i). */
 static double chord_slope(const mft_contact *c, size_t i, double x, double F) {
