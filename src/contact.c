@@ -19,6 +19,7 @@
 
 #include <gsl/gsl_errno.h>
 #include <gsl/gsl_min.h>
+#include <gsl/gsl_poly.h>
 #include <gsl/gsl_roots.h>
 
 #ifdef _OPENMP
@@ -236,6 +237,9 @@ struct mft_contact {
     mft__path_table_info table_info;
     double last_release_shift_m; /* tests only (mft__contact_shift_last_release): 0 */
     int direct_samples;          /* tests only (mft__contact_sample_directly): 0 */
+    size_t far_evaluations; /* the last viscoelastic pull-off's, far contacts interpolated */
+    int far_verify;         /* tests only (mft__contact_verify_far): 0 */
+    double far_deviation;   /* ... the interpolated totals' largest deviation from exact sums */
     int streamed;
     double bracket_lo_m, bracket_hi_m; /* streamed: the approaches the kept nodes cover */
     double *path_work_bar; /* per contact, summed in index order afterwards */
@@ -2248,6 +2252,12 @@ void mft__contact_sample_directly(mft_contact *c, int direct) { c->direct_sample
 
 size_t mft__contact_clustered_blocks(const mft_contact *c) { return c->curve_clustered; }
 
+size_t mft__contact_far_evaluations(const mft_contact *c) { return c->far_evaluations; }
+
+void mft__contact_verify_far(mft_contact *c, int verify) { c->far_verify = verify; }
+
+double mft__contact_far_deviation(const mft_contact *c) { return c->far_deviation; }
+
 size_t mft__contact_visco_cluster_proxies(const mft_contact *c) {
     size_t k = 0;
     for (int t = 0; t < c->threads; ++t) k += c->visco_clusters[t].proxies;
@@ -2399,13 +2409,39 @@ static mft_status unload_streamed(mft_contact *c, mft_unloading_result *r, doubl
     return MFT_OK;
 }
 
+/* The viscoelastic pull-off's zoom grids (at most VISCO_GRID_MAX points), and its sums with the
+ * far contacts interpolated (see locate_viscoelastic). */
+#define VISCO_GRID_MAX 257
+#define FAR_STENCIL 12
+#define FAR_MARGIN 3.0
+#define FAR_CHECK 1e-12
+
+struct far_sum {
+    double r_lo, r_hi;                   /* the near contacts: released in [r_lo, r_hi] */
+    double x[FAR_STENCIL];               /* the stencil, increasing */
+    double dd[3][FAR_STENCIL];           /* divided differences of the far load, area, line */
+    double dd_inner[3][FAR_STENCIL - 2]; /* ... through the inner points */
+    double scale[3];                     /* the far totals' largest magnitudes there */
+    size_t contacts;                     /* far contacts (attached throughout) */
+    size_t probes;                       /* Brent's probes it answered */
+};
+
+static int far_totals_at(const mft_contact *c, const struct far_sum *fs, const double *xs,
+                         size_t m, totals *out);
+
 typedef struct {
     const mft_contact *c;
     enum branch b;
+    struct far_sum *far; /* not NULL: the far contacts interpolated (locate_viscoelastic) */
 } unload_probe;
 
 static double unload_force(double delta_m, void *vp) {
     const unload_probe *up = vp;
+    totals t;
+    if (up->far != NULL && far_totals_at(up->c, up->far, &delta_m, 1, &t)) {
+        up->far->probes += 1;
+        return t.F;
+    }
     return totals_at(up->c, up->b, delta_m, up->c->count).F;
 }
 
@@ -2416,10 +2452,11 @@ static int compare_desc(const void *pa, const void *pb) {
 
 /* Brent's minimiser of the total on [lo, hi] from x inside, where the load is below both
  * ends; *F_min and *x_min are lowered when it finds a lower point. */
-static void refine_by_brent(const mft_contact *c, enum branch b, double x, double F, double lo,
-                            double F_lo, double hi, double F_hi, double *F_min, double *x_min) {
+static void refine_by_brent(const mft_contact *c, enum branch b, struct far_sum *far,
+                            double x, double F, double lo, double F_lo, double hi, double F_hi,
+                            double *F_min, double *x_min) {
     if (!(F < F_lo && F < F_hi)) return;
-    unload_probe up = {c, b};
+    unload_probe up = {c, b, far};
     gsl_min_fminimizer *fm = gsl_min_fminimizer_alloc(gsl_min_fminimizer_brent);
     if (fm == NULL) return;
     gsl_function fn = {unload_force, &up};
@@ -2436,7 +2473,8 @@ static void refine_by_brent(const mft_contact *c, enum branch b, double x, doubl
                                       PULL_OFF_X_RELATIVE) == GSL_SUCCESS)
                 break;
         }
-        const double xm = gsl_min_fminimizer_x_minimum(fm), Fm = unload_force(xm, &up);
+        const double xm = gsl_min_fminimizer_x_minimum(fm);
+        const double Fm = totals_at(c, b, xm, c->count).F; /* the exact total */
         if (Fm < *F_min) {
             *F_min = Fm;
             *x_min = xm;
@@ -2465,14 +2503,124 @@ static size_t releases_between(const mft_contact *c, double lo, double hi) {
  * pull-off by 8e-5 on the 10⁴-cap benchmark). So over the window around the lowest sample the
  * total is evaluated on a grid with ~4 points per release inside (VISCO_GRID_MAX at most,
  * zooming onto the lowest point while the releases are too many for one grid), and Brent
- * refines the lowest grid cell. */
-#define VISCO_GRID_MAX 257
-static void locate_viscoelastic(const mft_contact *c, const double *xs, size_t m, size_t j,
+ * refines the lowest grid cell.
+ *
+ * The zoom's later levels and Brent's probes see only a few contacts change: the teeth are the
+ * releases inside the cell zoomed onto. So the first level sums every contact; after it, the
+ * contacts are split at each level. The near ones, released inside the FAR_STENCIL grid points
+ * around the lowest one or less than FAR_MARGIN of their span below, are summed directly. The
+ * far ones are attached throughout with no release near, so their total is smooth there: it
+ * is the level's totals less the near contacts' at those points, interpolated by the
+ * polynomial through them (degree FAR_STENCIL − 1; its error, with the nearest singularity
+ * FAR_MARGIN spans away, is below 1e-14 of a contact's load). A probe outside the stencil, or
+ * where the polynomial through the inner points differs by more than FAR_CHECK of the far
+ * totals, sums every contact instead. The pull-off itself is the exact total at the approach
+ * found. (At 10⁶ caps the two later levels and Brent's probes summed 10⁶ contacts each, a
+ * tenth of the viscoelastic unloading's time.) */
+/* Totals at xs[0 .. m) (monotone, m <= VISCO_GRID_MAX) of the viscoelastic contacts released in
+ * [r_lo, r_hi], each evaluated directly: per own block, then the block sums (the same for any
+ * number of threads and any split of the cycle). */
+static void near_totals(const mft_contact *c, double r_lo, double r_hi, const double *xs,
+                        size_t m, totals *out) {
+    const long blocks = (long)own_blocks(c);
+#pragma omp parallel for schedule(dynamic, 1) if (blocks > 1)
+    for (long lb = 0; lb < blocks; ++lb) {
+        totals acc[VISCO_GRID_MAX];
+        for (size_t j = 0; j < m; ++j) acc[j] = (totals){0.0, 0.0, 0.0, 0};
+        size_t lo, hi, hint = 0; /* as in visco_cluster_proxy's check */
+        block_range(c, (size_t)lb, c->active, &lo, &hi);
+        for (size_t i = lo; i < hi; ++i) {
+            if (!(c->release_m[i] >= r_lo && c->release_m[i] <= r_hi)) continue;
+            walker w = {.cursor = {.k = hint}, .v = path_of(c, i)};
+            walk_contact(c, BRANCH_VISCOELASTIC, i, &w, xs, m, acc);
+            hint = w.cursor.k;
+        }
+        for (size_t j = 0; j < m; ++j)
+            totals_to_vector(acc[j], c->partials + (size_t)lb * 4 * m + 4 * j);
+    }
+    sample_sums(c, m, out);
+}
+
+/* The far sum around grid point k of a level's grid gx[0 .. M) (descending) with totals gt; 0
+ * if there is none to make (fewer points, the paths' start near: a singularity for a
+ * non-integer 1/n, or far contacts not in contact throughout). */
+static int far_prepare(const mft_contact *c, const double *gx, const totals *gt, size_t M,
+                       size_t k, struct far_sum *fs) {
+    if (c->direct_samples || M < FAR_STENCIL) return 0;
+    size_t s0 = k >= FAR_STENCIL / 2 - 1 ? k - (FAR_STENCIL / 2 - 1) : 0;
+    if (s0 + FAR_STENCIL > M) s0 = M - FAR_STENCIL;
+    const double x_hi = gx[s0], x_lo = gx[s0 + FAR_STENCIL - 1], span = x_hi - x_lo;
+    if (!(span > 0.0 && x_hi + FAR_MARGIN * span < c->loading.delta_max_m)) return 0;
+    fs->r_lo = x_lo - FAR_MARGIN * span;
+    fs->r_hi = x_hi;
+    totals nt[FAR_STENCIL];
+    near_totals(c, fs->r_lo, fs->r_hi, gx + s0, FAR_STENCIL, nt);
+    double y[3][FAR_STENCIL];
+    fs->scale[0] = fs->scale[1] = fs->scale[2] = 0.0;
+    for (size_t r = 0; r < FAR_STENCIL; ++r) {
+        const size_t q = FAR_STENCIL - 1 - r; /* increasing */
+        const totals t = gt[s0 + r];
+        if (t.N < nt[r].N || (r > 0 && t.N - nt[r].N != fs->contacts)) return 0;
+        fs->contacts = t.N - nt[r].N;
+        fs->x[q] = gx[s0 + r];
+        y[0][q] = t.F - nt[r].F;
+        y[1][q] = t.A - nt[r].A;
+        y[2][q] = t.L - nt[r].L;
+        for (int v = 0; v < 3; ++v) fs->scale[v] = fmax(fs->scale[v], fabs(y[v][q]));
+    }
+    for (int v = 0; v < 3; ++v)
+        if (gsl_poly_dd_init(fs->dd[v], fs->x, y[v], FAR_STENCIL) != GSL_SUCCESS ||
+            gsl_poly_dd_init(fs->dd_inner[v], fs->x + 1, y[v] + 1, FAR_STENCIL - 2) !=
+                GSL_SUCCESS)
+            return 0;
+    return 1;
+}
+
+/* Totals at xs[0 .. m) (monotone, m <= VISCO_GRID_MAX): the near contacts' sums and the far
+ * ones' interpolant; 0 if a point is outside the stencil or the check fails there. */
+static int far_totals_at(const mft_contact *c, const struct far_sum *fs, const double *xs,
+                         size_t m, totals *out) {
+    for (size_t j = 0; j < m; ++j)
+        if (!(xs[j] >= fs->x[0] && xs[j] <= fs->x[FAR_STENCIL - 1])) return 0;
+    near_totals(c, fs->r_lo, fs->r_hi, xs, m, out);
+    for (size_t j = 0; j < m; ++j) {
+        double v[3];
+        for (int q = 0; q < 3; ++q) {
+            v[q] = gsl_poly_dd_eval(fs->dd[q], fs->x, FAR_STENCIL, xs[j]);
+            const double inner =
+                gsl_poly_dd_eval(fs->dd_inner[q], fs->x + 1, FAR_STENCIL - 2, xs[j]);
+            if (!(fabs(v[q] - inner) <= FAR_CHECK * fs->scale[q])) return 0;
+        }
+        out[j].F += v[0];
+        out[j].A += v[1];
+        out[j].L += v[2];
+        out[j].N += fs->contacts;
+    }
+    return 1;
+}
+
+/* Tests: the largest deviation of interpolated totals gt at gx[0 .. M) from the exact sums, in
+ * units of the exact ones' size (a differing number of contacts counts as 1). */
+static void far_verify(mft_contact *c, const double *gx, const totals *gt, size_t M) {
+    for (size_t q = 0; q < M; ++q) {
+        const totals e = totals_at(c, BRANCH_VISCOELASTIC, gx[q], c->count);
+        const double dev[3] = {fabs(gt[q].F - e.F) / fabs(e.F), fabs(gt[q].A - e.A) / e.A,
+                               fabs(gt[q].L - e.L) / e.L};
+        for (int v = 0; v < 3; ++v)
+            c->far_deviation = fmax(c->far_deviation, dev[v]);
+        if (gt[q].N != e.N) c->far_deviation = fmax(c->far_deviation, 1.0);
+    }
+}
+
+static void locate_viscoelastic(mft_contact *c, const double *xs, size_t m, size_t j,
                                 double *F_min, double *x_min) {
     size_t cap = c->sample_capacity > PULL_OFF_ZOOM + 1 ? c->sample_capacity : PULL_OFF_ZOOM + 1;
     if (cap > VISCO_GRID_MAX) cap = VISCO_GRID_MAX;
     double gx[VISCO_GRID_MAX], lo, hi;
     totals gt[VISCO_GRID_MAX];
+    struct far_sum fs;
+    int far = 0;
+    double x_interpolated = NAN; /* where *F_min is an interpolated total */
     pull_off_window(xs, m, j, &lo, &hi);
     size_t M = 0, k = 0;
     for (int level = 0; level < 64 && hi > lo; ++level) {
@@ -2481,27 +2629,39 @@ static void locate_viscoelastic(const mft_contact *c, const double *xs, size_t m
         if (M > cap) M = cap;
         for (size_t q = 0; q < M; ++q)
             gx[q] = q + 1 == M ? lo : hi - (hi - lo) * (double)q / (double)(M - 1);
-        totals_at_samples(c, BRANCH_VISCOELASTIC, gx, M, gt);
+        const int interpolated = far && far_totals_at(c, &fs, gx, M, gt);
+        if (interpolated) {
+            c->far_evaluations += M;
+            if (c->far_verify) far_verify(c, gx, gt, M);
+        } else
+            totals_at_samples(c, BRANCH_VISCOELASTIC, gx, M, gt);
         k = 0;
         for (size_t q = 1; q < M; ++q)
             if (gt[q].F < gt[k].F) k = q;
         if (gt[k].F < *F_min) {
             *F_min = gt[k].F;
             *x_min = gx[k];
+            x_interpolated = interpolated ? gx[k] : NAN;
         }
         if (want <= M) break;
+        far = far_prepare(c, gx, gt, M, k, &fs);
         lo = gx[k + 1 < M ? k + 1 : M - 1];
         hi = gx[k > 0 ? k - 1 : 0];
     }
-    if (M >= 3 && k > 0 && k + 1 < M)
-        refine_by_brent(c, BRANCH_VISCOELASTIC, gx[k], gt[k].F, gx[k + 1], gt[k + 1].F,
-                        gx[k - 1], gt[k - 1].F, F_min, x_min);
+    if (M >= 3 && k > 0 && k + 1 < M) {
+        far = far_prepare(c, gx, gt, M, k, &fs);
+        fs.probes = 0;
+        refine_by_brent(c, BRANCH_VISCOELASTIC, far ? &fs : NULL, gx[k], gt[k].F, gx[k + 1],
+                        gt[k + 1].F, gx[k - 1], gt[k - 1].F, F_min, x_min);
+        if (far) c->far_evaluations += fs.probes;
+    }
+    if (*x_min == x_interpolated) *F_min = totals_at(c, BRANCH_VISCOELASTIC, *x_min, c->count).F;
 }
 
 /* Pull-off: the lowest sample brackets the minimum with its neighbours; Brent's minimiser
  * refines it on the continuous total (for elastic unloading a bracket never contains a release,
  * since releases are samples themselves). */
-static void locate_pull_off(const mft_contact *c, enum branch b, const double *xs,
+static void locate_pull_off(mft_contact *c, enum branch b, const double *xs,
                             const totals *ts, size_t m, int release_samples, double *F_min,
                             double *x_min) {
     const size_t j = lowest_sample(ts, m);
@@ -2576,7 +2736,7 @@ static void locate_pull_off(const mft_contact *c, enum branch b, const double *x
         for (size_t i = 0; i < c->active; ++i)
             if (c->release_m[i] > lo && c->release_m[i] <= xs[j]) return;
     }
-    refine_by_brent(c, b, xs[j], best, lo, F_lo, hi, F_hi, F_min, x_min);
+    refine_by_brent(c, b, NULL, xs[j], best, lo, F_lo, hi, F_hi, F_min, x_min);
 }
 
 mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double tol,
@@ -2590,6 +2750,8 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
                    "contact: beta = %g must be finite and > 0", beta);
     c->unloaded = 0;
     for (int t = 0; t < c->threads; ++t) c->visco_clusters[t].proxies = 0;
+    c->far_evaluations = 0;
+    c->far_deviation = 0.0;
     const enum branch b = visco ? BRANCH_VISCOELASTIC : BRANCH_ELASTIC;
     const double delta_max = c->loading.delta_max_m;
     mft_unloading_result r = {0};

@@ -991,12 +991,16 @@ static void test_aggregated_sums_against_direct(void **state) {
     int differs[3] = {0, 0, 0};
     assert_curves_close(mft_contact_loading_curve(fast), mft_contact_loading_curve(direct), 1e-11,
                         &differs[0]);
+    size_t far_total = 0; /* Brent's probes with the far contacts interpolated */
     for (int v = -1; v < 3; ++v) {
         const unsigned mode = v < 0 ? MFT_UNLOADING_ELASTIC : MFT_UNLOADING_VISCOELASTIC;
         const double beta = v < 0 ? NAN : mft_beta_from_velocity(&PAPER, VELOCITIES[v], V_FACTOR);
         mft_unloading_result Uf, Ud;
         assert_int_equal(mft_contact_unload(fast, mode, beta, 0.0, &Uf, &err), MFT_OK);
+        const size_t far_evaluations = mft__contact_far_evaluations(fast);
         assert_int_equal(mft_contact_unload(direct, mode, beta, 0.0, &Ud, &err), MFT_OK);
+        far_total += far_evaluations;
+        assert_true(mft__contact_far_evaluations(direct) == 0);
         /* the pull-off is located on the exact total, from the bracket the samples give */
         support_assert_rel(Uf.pull_off_N, Ud.pull_off_N, 1e-12, "pull-off");
         /* a smooth minimum: its place is known to about the square root of its value's */
@@ -1007,6 +1011,7 @@ static void test_aggregated_sums_against_direct(void **state) {
                             v < 0 ? 1e-11 : 1e-10, &differs[v < 0 ? 1 : 2]);
     }
     assert_true(differs[0] && differs[1] && differs[2]);
+    assert_true(far_total > 0);
     mft_contact_free(fast);
     mft_contact_free(direct);
     mft_surface_free(s);
@@ -1018,7 +1023,9 @@ static void test_aggregated_sums_against_direct(void **state) {
  * above its releases: used here with blocks of 256) to 1e-12 too (measured: 6e-16); with radii
  * spread as in the paper (100–110 µm), all equal (one radius: the weights in ln R collapse to
  * one point), in blocks of 1024 and 256, and not clustered at all when the radii spread too far
- * for the interpolation in ln R (60–120 µm). */
+ * for the interpolation in ln R (60–120 µm). The viscoelastic pull-off's zoom there takes the
+ * far contacts' totals interpolated (src/contact.c, locate_viscoelastic): on its levels they
+ * match exact sums to 1e-13, and the pull-off's place the direct sums' to 1e-9. */
 static void clustered_case(double radius_min_m, double radius_max_m, size_t block,
                            int clustered, int visco_clustered) {
     const mft_surface_spec spec = {MFT_SURFACE_RANDOM, 1.6e-2, 2e7, 40e-6, 2e-6, radius_min_m,
@@ -1033,6 +1040,7 @@ static void clustered_case(double radius_min_m, double radius_max_m, size_t bloc
     assert_non_null(fast);
     assert_non_null(direct);
     mft__contact_sample_directly(direct, 1);
+    mft__contact_verify_far(fast, 1);
     mft_contact_set_paths(fast, MFT_PATHS_TABULATED);
     mft_contact_set_paths(direct, MFT_PATHS_TABULATED);
     mft_loading_result Lf, Ld;
@@ -1057,9 +1065,18 @@ static void clustered_case(double radius_min_m, double radius_max_m, size_t bloc
     assert_int_equal(mft_contact_unload(fast, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &Uf, &err),
                      MFT_OK);
     const size_t visco_clusters = mft__contact_visco_cluster_proxies(fast);
+    const size_t far_evaluations = mft__contact_far_evaluations(fast);
     assert_int_equal(mft_contact_unload(direct, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &Ud, &err),
                      MFT_OK);
+    /* the pull-off's zoom: a level of its grid (PULL_OFF_ZOOM + 1 points at least) and Brent's
+     * probes took the far contacts interpolated, the near ones summed; the direct sums none */
+    assert_true(far_evaluations >= 33);
+    /* those levels against exact sums at each point (measured: 2e-15 to 2e-14; with no margin
+     * below the stencil for the near releases, 3e-11 to 9e-11) */
+    assert_true(mft__contact_far_deviation(fast) <= 1e-13);
+    assert_true(mft__contact_far_evaluations(direct) == 0);
     assert_true(Uf.paths_tabulated && Ud.paths_tabulated);
+    support_assert_rel(Uf.delta_at_pull_off_m, Ud.delta_at_pull_off_m, 1e-9, "its approach");
     support_assert_rel(Uf.pull_off_N, Ud.pull_off_N, 1e-12, "viscoelastic pull-off");
     assert_true(Uf.hysteresis_J == Ud.hysteresis_J);
     assert_curves_close(mft_contact_unloading_curve(fast), mft_contact_unloading_curve(direct),
