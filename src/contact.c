@@ -238,6 +238,7 @@ struct mft_contact {
     double last_release_shift_m; /* tests only (mft__contact_shift_last_release): 0 */
     int direct_samples;          /* tests only (mft__contact_sample_directly): 0 */
     size_t far_evaluations; /* the last viscoelastic pull-off's, far contacts interpolated */
+    size_t search_passes;   /* the last search for a load's approach: its bracket and Newton's */
     int far_verify;         /* tests only (mft__contact_verify_far): 0 */
     double far_deviation;   /* ... the interpolated totals' largest deviation from exact sums */
     int streamed;
@@ -1776,37 +1777,78 @@ static void load_and_slope(const mft_contact *c, double delta_m, double *F, doub
     *S = sums[1];
 }
 
-/* A crossing of target_N in (lo, hi], where F(lo) < target <= F(hi) = F_hi with slope S_hi:
- * Newton's method from the right end. Between jump-ins the load is a sum of convex functions
- * (chord_bounds), so from the right Newton's iterates stay at or right of that interval's
- * crossing and converge to it quadratically; one that lands below the target (it crossed a
- * jump-in) becomes the left end, and the next step bisects. Ends when a step is below 1e-15
- * of Δ: the right end, where F >= target, to that precision (6 evaluations at 10^6 caps, where
- * Brent's method made 15); 0 if it has not after ROOT_MAX_ITER evaluations (every other one
- * at least a bisection: unreachable for finite ends). */
-static int newton_crossing(const mft_contact *c, double target, double lo, double hi,
-                           double F_hi, double S_hi, double *x) {
-    int bisect = 0, converged = 0;
+/* A crossing of target_N in (lo, hi], where F(lo) = F_lo < target <= F(hi) = F_hi (slopes S_lo,
+ * S_hi): Newton's method from the right end. Between jump-ins the load is a sum of convex
+ * functions (chord_bounds), so from the right Newton's iterates stay at or right of that
+ * interval's crossing and converge to it quadratically. One that lands below the target
+ * becomes the left end, and the next step bisects: it crossed a jump-in. Or it landed at the
+ * crossing itself, where the sum's rounding (~1e-15 of it) puts it either side: below by at
+ * most 1e-12 of the target, the next step is Newton's from the left, doubled (it lands a few
+ * ulps right of the crossing), once. Ends when a step is below 1e-15 of Δ: the right end,
+ * where F >= target, to that precision (4 evaluations at 10^6 caps from the tangent's bracket,
+ * where the bisections after a landing below by rounding made 11); 0 if it has not after
+ * ROOT_MAX_ITER evaluations (every other one at least a bisection, but for a step from the
+ * left: unreachable for finite ends). */
+static int newton_crossing(const mft_contact *c, double target, double lo, double F_lo,
+                           double S_lo, double hi, double F_hi, double S_hi, double *x,
+                           size_t *passes) {
+    enum { FROM_RIGHT, FROM_LEFT, HALVE } step = FROM_RIGHT;
+    int converged = 0;
     for (int it = 0; it < ROOT_MAX_ITER; ++it) {
-        double next = bisect || !(S_hi > 0.0) ? 0.5 * (lo + hi) : hi - (F_hi - target) / S_hi;
-        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
+        double next = 0.5 * (lo + hi);
+        if (step == FROM_RIGHT && S_hi > 0.0)
+            next = hi - (F_hi - target) / S_hi;
+        else if (step == FROM_LEFT && S_lo > 0.0)
+            next = lo + 2.0 * (target - F_lo) / S_lo;
+        /* (before the step is kept inside the bracket: from the right, a step below an ulp
+         * rounds to hi itself) */
         if (!(hi - next > 1e-15 * fabs(hi))) {
             converged = 1;
             break;
         }
+        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
         double F, S;
         load_and_slope(c, next, &F, &S);
-        bisect = !(F >= target);
-        if (bisect) {
-            lo = next;
-        } else {
+        *passes += 1;
+        if (F >= target) {
             hi = next;
             F_hi = F;
             S_hi = S;
+            step = FROM_RIGHT;
+        } else {
+            lo = next;
+            F_lo = F;
+            S_lo = S;
+            /* at the crossing, by the sum's rounding: from the left once; else bisected */
+            const int rounding = target - F <= 1e-12 * fabs(target);
+            step = rounding && step != FROM_LEFT ? FROM_LEFT : HALVE;
         }
     }
     *x = hi;
     return converged && isfinite(hi);
+}
+
+/* A point where the load has reached the target, from x below it with load F and slope S:
+ * the contacts touching at x are convex from their jump-ins on (chord_bounds), so their load
+ * lies above its tangent, and each contact jumping in before t loads at least −8/9 F0_i. So the
+ * load at t = x + (target − F + D)/S, D the jump-ins' drop Σ 8/9 F0_i over (x, t], is at least
+ * the target (to rounding): t found by iterating on D until it no longer grows; NAN after 8
+ * tries, or from limit on (the next doubling). At 10^6 caps t is 2e-4 of Δ right of the
+ * crossing, where the next doubling was 1 Δ_max away: Newton's search from it is shorter. */
+static double tangent_bracket(const mft_contact *c, double x, double F, double S,
+                              double target, double limit) {
+    const double deficit = target - F;
+    if (!(S > 0.0 && deficit > 0.0)) return NAN;
+    double drop = 0.0;
+    size_t i = last_touching(c, x) + 1; /* the first contact jumping in after x */
+    for (int k = 0; k < 8; ++k) {
+        const double t = x + (deficit + drop) / S;
+        if (!(t < limit)) return NAN;
+        const double before = drop;
+        for (; i < c->count && c->gap_m[i] <= t; ++i) drop -= c->F0_N[i] * MFT_JKR_F_JUMP_IN;
+        if (drop == before) return t;
+    }
+    return NAN;
 }
 
 /* First Δ where the equilibrium load reaches target_N.
@@ -1816,30 +1858,50 @@ static int newton_crossing(const mft_contact *c, double target, double lo, doubl
  * first crossing lies in the first contact interval whose load reaches the target; ranges of
  * intervals are excluded with an upper bound of the load over them (chord_bounds, load_bound),
  * so only a few O(N) evaluations are made instead of one per interval (O(N²)). */
-static mft_status first_approach_at_load(const mft_contact *c, double target_N, double *out_m,
+static mft_status first_approach_at_load(mft_contact *c, double target_N, double *out_m,
                                          mft_error *err) {
     gsl_root_fsolver *solver = gsl_root_fsolver_alloc(gsl_root_fsolver_brent);
     if (solver == NULL) return mft__error_set(err, MFT_ERR_NOMEM, "contact: out of memory");
     mft_status status = MFT_OK;
-    /* a bracket of some crossing: from the first touch, doubling */
+    /* a bracket of some crossing: from the first touch, doubling, or once the tangent's
+     * (tangent_bracket) when nearer than the next doubling */
     const double lo = c->gap_m[0];
-    double step = c->delta0_m[0], hi = lo + step, F_hi, S_hi;
+    double step = c->delta0_m[0], hi = lo + step, F_hi, S_hi, below = lo;
+    double F_below = NAN, S_below = NAN; /* at below, once it is not lo */
+    int tangent_tried = 0;
+    c->search_passes = 0;
     for (int it = 0;; ++it) {
         load_and_slope(c, hi, &F_hi, &S_hi);
+        c->search_passes += 1;
         if (F_hi >= target_N) break;
         if (it > 400 || !isfinite(hi)) {
             status = mft__error_set(err, MFT_ERR_NUMERIC, "contact: load %g N not reached",
                                     target_N);
             goto done;
         }
-        step *= 2.0;
-        hi = lo + step;
+        below = hi;
+        F_below = F_hi;
+        S_below = S_hi;
+        const double t =
+            tangent_tried ? NAN : tangent_bracket(c, hi, F_hi, S_hi, target_N, lo + 2.0 * step);
+        if (t < lo + 2.0 * step) {
+            tangent_tried = 1;
+            hi = t;
+        } else {
+            step *= 2.0;
+            hi = lo + step;
+        }
     }
     double x, F_lo, S_lo;
     load_and_slope(c, lo, &F_lo, &S_lo);
+    if (isnan(F_below)) { /* the first step reached the target */
+        F_below = F_lo;
+        S_below = S_lo;
+    }
     if (F_lo >= target_N) {
         x = lo;
-    } else if (!newton_crossing(c, target_N, lo, hi, F_hi, S_hi, &x)) {
+    } else if (!newton_crossing(c, target_N, below, F_below, S_below, hi, F_hi, S_hi, &x,
+                                &c->search_passes)) {
         status = mft__error_set(err, MFT_ERR_NUMERIC,
                                 "contact: the search for load %g N did not converge", target_N);
         goto done;
@@ -2253,6 +2315,8 @@ void mft__contact_sample_directly(mft_contact *c, int direct) { c->direct_sample
 size_t mft__contact_clustered_blocks(const mft_contact *c) { return c->curve_clustered; }
 
 size_t mft__contact_far_evaluations(const mft_contact *c) { return c->far_evaluations; }
+
+size_t mft__contact_search_passes(const mft_contact *c) { return c->search_passes; }
 
 void mft__contact_verify_far(mft_contact *c, int verify) { c->far_verify = verify; }
 

@@ -229,6 +229,9 @@ size_t mft__contact_far_evaluations(const struct mft_contact *c);
 /* Tests: each such zoom level's totals compared with the exact sums (a pass per point), and the
  * largest deviation, relative, of the load, area or contact line (1 if a count differs). */
 void mft__contact_verify_far(struct mft_contact *c, int verify);
+/* Tests: the passes over the contacts (load and slope) the last search for a load's approach
+ * made: its bracket's and Newton's (src/contact.c, first_approach_at_load). */
+size_t mft__contact_search_passes(const struct mft_contact *c);
 double mft__contact_far_deviation(const struct mft_contact *c);
 
 /* ---- figures (src/plot.c) ---- */

@@ -441,6 +441,10 @@ static void test_first_crossing_of_max_load(void **state) {
         assert_true(L.delta_max_m >= first);
         if (!(L.delta_max_m < g_next)) fail_msg("k=%zu: delta_max %.17g, next jump-in %.17g, first interval starts %.17g; target %.17g, F(delta_max) %.17g, F(first) %.17g", k, L.delta_max_m, g_next, first, target, L.load_at_max_N, load_of(s, gap, first, n));
         assert_true(fabs(L.load_at_max_N - target) <= 1e-9 * target);
+        /* Newton's method from a bracket, no bisections after a landing at the crossing
+         * (measured: 7 to 12 passes; when a step below an ulp fell back to bisecting the
+         * bracket, 11 to 63) */
+        assert_true(mft__contact_search_passes(c) <= 16);
         ++checked;
     }
     assert_true(checked >= 10);
@@ -482,6 +486,9 @@ static void test_first_crossing_in_a_long_sawtooth(void **state) {
         multiple += crossings >= 3;
         mft_loading_result L;
         assert_int_equal(mft_contact_load(c, target, &L, &err), MFT_OK);
+        /* (the sawtooth's bisections: measured 7 to 44 passes, and up to 95 when a step
+         * below an ulp fell back to bisecting the bracket) */
+        assert_true(mft__contact_search_passes(c) <= 50);
         if (!(L.delta_max_m >= gap[first] && L.delta_max_m < gap[first + 1]))
             fail_msg("k = %zu (%zu crossings): delta_max %.17g, the first interval [%.17g, %.17g)",
                      k, crossings, L.delta_max_m, gap[first], gap[first + 1]);
