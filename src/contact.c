@@ -2481,6 +2481,7 @@ static mft_status unload_streamed(mft_contact *c, mft_unloading_result *r, doubl
 #define FAR_CHECK 1e-12
 
 struct far_sum {
+    enum branch b;                       /* an unloading branch */
     double r_lo, r_hi;                   /* the near contacts: released in [r_lo, r_hi] */
     double x[FAR_STENCIL];               /* the stencil, increasing */
     double dd[3][FAR_STENCIL];           /* divided differences of the far load, area, line */
@@ -2560,32 +2561,28 @@ static size_t releases_between(const mft_contact *c, double lo, double hi) {
     return (size_t)n;
 }
 
-/* Viscoelastic pull-off. Each contact's load goes to zero at its release with an infinite slope
- * (ā ∝ u^(n/(n+1)) at distance u), so between samples the total is a sawtooth, a tooth per
- * release: at 10⁴ contacts teeth of ~5e-5 of the total, a few per nm, where the samples are
- * 18 nm apart. Brent's minimiser alone settles in one tooth, not the deepest (it missed the
- * pull-off by 8e-5 on the 10⁴-cap benchmark). So over the window around the lowest sample the
- * total is evaluated on a grid with ~4 points per release inside (VISCO_GRID_MAX at most,
- * zooming onto the lowest point while the releases are too many for one grid), and Brent
- * refines the lowest grid cell.
- *
- * The zoom's later levels and Brent's probes see only a few contacts change: the teeth are the
- * releases inside the cell zoomed onto. So the first level sums every contact; after it, the
- * contacts are split at each level. The near ones, released inside the FAR_STENCIL grid points
- * around the lowest one or less than FAR_MARGIN of their span below, are summed directly. The
- * far ones are attached throughout with no release near, so their total is smooth there: it
- * is the level's totals less the near contacts' at those points, interpolated by the
- * polynomial through them (degree FAR_STENCIL − 1; its error, with the nearest singularity
- * FAR_MARGIN spans away, is below 1e-14 of a contact's load). A probe outside the stencil, or
- * where the polynomial through the inner points differs by more than FAR_CHECK of the far
- * totals, sums every contact instead. The pull-off itself is the exact total at the approach
- * found. (At 10⁶ caps the two later levels and Brent's probes summed 10⁶ contacts each, a
- * tenth of the viscoelastic unloading's time.) */
-/* Totals at xs[0 .. m) (monotone, m <= VISCO_GRID_MAX) of the viscoelastic contacts released in
- * [r_lo, r_hi], each evaluated directly: per own block, then the block sums (the same for any
- * number of threads and any split of the cycle). */
-static void near_totals(const mft_contact *c, double r_lo, double r_hi, const double *xs,
-                        size_t m, totals *out) {
+/* ---- the pull-off's searches: near contacts summed, far ones interpolated -------------- */
+
+/* A pull-off's zoom levels after the first and Brent's probes see only a few contacts change:
+ * the teeth of the sawtooth are the releases inside the cell zoomed onto. So the first level
+ * (or the curve's samples) sums every contact; after it, the contacts are split. The near
+ * ones, released at the FAR_STENCIL grid points around the lowest or between them, or less than
+ * FAR_MARGIN of their span below, are summed directly. The far ones are attached throughout
+ * with no release near (or released above: zero), so their total is smooth there: it is the
+ * level's totals less the near contacts' at those points, interpolated by the polynomial
+ * through them (degree FAR_STENCIL − 1; its error, with the nearest singularity FAR_MARGIN
+ * spans away, is below 1e-14 of a contact's load). A probe outside the stencil, or where the
+ * polynomial through the inner points differs by more than FAR_CHECK of the far totals, sums
+ * every contact instead. The pull-off itself is the exact total at the approach found. (At
+ * 10⁶ caps the viscoelastic zoom's two later levels and Brent's probes summed 10⁶ contacts
+ * each, a tenth of the viscoelastic unloading's time; the elastic zoom's levels and probes,
+ * a third of the elastic unloading's.) */
+
+/* Totals at xs[0 .. m) (monotone, m <= VISCO_GRID_MAX) of the contacts of unloading branch b
+ * released in [r_lo, r_hi], each evaluated directly: per own block, then the block sums (the
+ * same for any number of threads and any split of the cycle). */
+static void near_totals(const mft_contact *c, enum branch b, double r_lo, double r_hi,
+                        const double *xs, size_t m, totals *out) {
     const long blocks = (long)own_blocks(c);
 #pragma omp parallel for schedule(dynamic, 1) if (blocks > 1)
     for (long lb = 0; lb < blocks; ++lb) {
@@ -2595,8 +2592,9 @@ static void near_totals(const mft_contact *c, double r_lo, double r_hi, const do
         block_range(c, (size_t)lb, c->active, &lo, &hi);
         for (size_t i = lo; i < hi; ++i) {
             if (!(c->release_m[i] >= r_lo && c->release_m[i] <= r_hi)) continue;
-            walker w = {.cursor = {.k = hint}, .v = path_of(c, i)};
-            walk_contact(c, BRANCH_VISCOELASTIC, i, &w, xs, m, acc);
+            walker w = {.cursor = {.k = hint}};
+            if (b == BRANCH_VISCOELASTIC) w.v = path_of(c, i);
+            walk_contact(c, b, i, &w, xs, m, acc);
             hint = w.cursor.k;
         }
         for (size_t j = 0; j < m; ++j)
@@ -2605,24 +2603,28 @@ static void near_totals(const mft_contact *c, double r_lo, double r_hi, const do
     sample_sums(c, m, out);
 }
 
-/* The far sum around grid point k of a level's grid gx[0 .. M) (descending) with totals gt; 0
- * if there is none to make (fewer points, the paths' start near: a singularity for a
- * non-integer 1/n, or far contacts not in contact throughout). */
-static int far_prepare(const mft_contact *c, const double *gx, const totals *gt, size_t M,
-                       size_t k, struct far_sum *fs) {
+/* The far sum of unloading branch b around point k of a grid gx[0 .. M) (monotone) with totals
+ * gt; 0 if there is none to make (fewer points, Δ_max near: a Muller path's start is a
+ * singularity for a non-integer 1/n, or far contacts not in contact throughout). */
+static int far_prepare(const mft_contact *c, enum branch b, const double *gx, const totals *gt,
+                       size_t M, size_t k, struct far_sum *fs) {
     if (c->direct_samples || M < FAR_STENCIL) return 0;
     size_t s0 = k >= FAR_STENCIL / 2 - 1 ? k - (FAR_STENCIL / 2 - 1) : 0;
     if (s0 + FAR_STENCIL > M) s0 = M - FAR_STENCIL;
-    const double x_hi = gx[s0], x_lo = gx[s0 + FAR_STENCIL - 1], span = x_hi - x_lo;
+    const int up = gx[s0] < gx[s0 + FAR_STENCIL - 1];
+    const size_t top = up ? s0 + FAR_STENCIL - 1 : s0, bottom = up ? s0 : s0 + FAR_STENCIL - 1;
+    const double x_hi = gx[top], x_lo = gx[bottom];
+    const double span = x_hi - x_lo;
     if (!(span > 0.0 && x_hi + FAR_MARGIN * span < c->loading.delta_max_m)) return 0;
+    fs->b = b;
     fs->r_lo = x_lo - FAR_MARGIN * span;
     fs->r_hi = x_hi;
     totals nt[FAR_STENCIL];
-    near_totals(c, fs->r_lo, fs->r_hi, gx + s0, FAR_STENCIL, nt);
+    near_totals(c, b, fs->r_lo, fs->r_hi, gx + s0, FAR_STENCIL, nt);
     double y[3][FAR_STENCIL];
     fs->scale[0] = fs->scale[1] = fs->scale[2] = 0.0;
     for (size_t r = 0; r < FAR_STENCIL; ++r) {
-        const size_t q = FAR_STENCIL - 1 - r; /* increasing */
+        const size_t q = up ? r : FAR_STENCIL - 1 - r; /* increasing */
         const totals t = gt[s0 + r];
         if (t.N < nt[r].N || (r > 0 && t.N - nt[r].N != fs->contacts)) return 0;
         fs->contacts = t.N - nt[r].N;
@@ -2646,7 +2648,7 @@ static int far_totals_at(const mft_contact *c, const struct far_sum *fs, const d
                          size_t m, totals *out) {
     for (size_t j = 0; j < m; ++j)
         if (!(xs[j] >= fs->x[0] && xs[j] <= fs->x[FAR_STENCIL - 1])) return 0;
-    near_totals(c, fs->r_lo, fs->r_hi, xs, m, out);
+    near_totals(c, fs->b, fs->r_lo, fs->r_hi, xs, m, out);
     for (size_t j = 0; j < m; ++j) {
         double v[3];
         for (int q = 0; q < 3; ++q) {
@@ -2665,9 +2667,11 @@ static int far_totals_at(const mft_contact *c, const struct far_sum *fs, const d
 
 /* Tests: the largest deviation of interpolated totals gt at gx[0 .. M) from the exact sums, in
  * units of the exact ones' size (a differing number of contacts counts as 1). */
-static void far_verify(mft_contact *c, const double *gx, const totals *gt, size_t M) {
+static void far_verify(mft_contact *c, enum branch b, const double *gx, const totals *gt,
+                       size_t M) {
+    if (!c->far_verify) return;
     for (size_t q = 0; q < M; ++q) {
-        const totals e = totals_at(c, BRANCH_VISCOELASTIC, gx[q], c->count);
+        const totals e = totals_at(c, b, gx[q], c->count);
         const double dev[3] = {fabs(gt[q].F - e.F) / fabs(e.F), fabs(gt[q].A - e.A) / e.A,
                                fabs(gt[q].L - e.L) / e.L};
         for (int v = 0; v < 3; ++v)
@@ -2676,6 +2680,14 @@ static void far_verify(mft_contact *c, const double *gx, const totals *gt, size_
     }
 }
 
+/* Viscoelastic pull-off. Each contact's load goes to zero at its release with an infinite slope
+ * (ā ∝ u^(n/(n+1)) at distance u), so between samples the total is a sawtooth, a tooth per
+ * release: at 10⁴ contacts teeth of ~5e-5 of the total, a few per nm, where the samples are
+ * 18 nm apart. Brent's minimiser alone settles in one tooth, not the deepest (it missed the
+ * pull-off by 8e-5 on the 10⁴-cap benchmark). So over the window around the lowest sample the
+ * total is evaluated on a grid with ~4 points per release inside (VISCO_GRID_MAX at most,
+ * zooming onto the lowest point while the releases are too many for one grid), and Brent
+ * refines the lowest grid cell; its later levels and probes sum the near contacts only (below). */
 static void locate_viscoelastic(mft_contact *c, const double *xs, size_t m, size_t j,
                                 double *F_min, double *x_min) {
     size_t cap = c->sample_capacity > PULL_OFF_ZOOM + 1 ? c->sample_capacity : PULL_OFF_ZOOM + 1;
@@ -2696,7 +2708,7 @@ static void locate_viscoelastic(mft_contact *c, const double *xs, size_t m, size
         const int interpolated = far && far_totals_at(c, &fs, gx, M, gt);
         if (interpolated) {
             c->far_evaluations += M;
-            if (c->far_verify) far_verify(c, gx, gt, M);
+            far_verify(c, BRANCH_VISCOELASTIC, gx, gt, M);
         } else
             totals_at_samples(c, BRANCH_VISCOELASTIC, gx, M, gt);
         k = 0;
@@ -2708,12 +2720,12 @@ static void locate_viscoelastic(mft_contact *c, const double *xs, size_t m, size
             x_interpolated = interpolated ? gx[k] : NAN;
         }
         if (want <= M) break;
-        far = far_prepare(c, gx, gt, M, k, &fs);
+        far = far_prepare(c, BRANCH_VISCOELASTIC, gx, gt, M, k, &fs);
         lo = gx[k + 1 < M ? k + 1 : M - 1];
         hi = gx[k > 0 ? k - 1 : 0];
     }
     if (M >= 3 && k > 0 && k + 1 < M) {
-        far = far_prepare(c, gx, gt, M, k, &fs);
+        far = far_prepare(c, BRANCH_VISCOELASTIC, gx, gt, M, k, &fs);
         fs.probes = 0;
         refine_by_brent(c, BRANCH_VISCOELASTIC, far ? &fs : NULL, gx[k], gt[k].F, gx[k + 1],
                         gt[k + 1].F, gx[k - 1], gt[k - 1].F, F_min, x_min);
@@ -2751,41 +2763,54 @@ static void locate_pull_off(mft_contact *c, enum branch b, const double *xs,
             }
             if (best_k < m) starts[n_starts++] = best_k;
         }
+        double x_interpolated = NAN; /* where *F_min is an interpolated total */
         for (size_t q = 0; q < n_starts; ++q) {
             double lo = xs[starts[q] + 1 < m ? starts[q] + 1 : m - 1];
             double hi = xs[starts[q] > 0 ? starts[q] - 1 : 0];
+            struct far_sum fs; /* the levels after the first: the far contacts interpolated */
+            int far = 0;
             for (int level = 0; level < 64; ++level) {
                 size_t inside = 0;
                 for (size_t i = 0; i < c->active; ++i)
                     inside += c->release_m[i] >= lo && c->release_m[i] <= hi;
-                if (inside <= ZOOM) {
+                const int last = inside <= ZOOM;
+                size_t nz = 0;
+                if (last) {
                     /* the load at every release in the bracket, in one sweep (sorted) */
-                    size_t nz = 0;
                     for (size_t i = 0; i < c->active; ++i)
                         if (c->release_m[i] >= lo && c->release_m[i] <= hi)
                             zx[nz++] = c->release_m[i];
                     qsort(zx, nz, sizeof(double), compare_desc);
+                } else {
+                    nz = ZOOM + 1;
+                    for (int z = 0; z <= ZOOM; ++z) zx[z] = lo + (hi - lo) * z / ZOOM;
+                }
+                const int interpolated = far && far_totals_at(c, &fs, zx, nz, zt);
+                if (interpolated) {
+                    c->far_evaluations += nz;
+                    far_verify(c, b, zx, zt, nz);
+                } else {
                     totals_at_samples(c, b, zx, nz, zt);
+                }
+                if (last) {
                     for (size_t z = 0; z < nz; ++z)
                         if (zt[z].F < *F_min) {
                             *F_min = zt[z].F;
                             *x_min = zx[z];
+                            x_interpolated = interpolated ? zx[z] : NAN;
                         }
                     break;
                 }
-                double F_best = INFINITY, x_best = lo;
-                for (int z = 0; z <= ZOOM; ++z) zx[z] = lo + (hi - lo) * z / ZOOM;
-                totals_at_samples(c, b, zx, ZOOM + 1, zt);
-                for (int z = 0; z <= ZOOM; ++z)
-                    if (zt[z].F < F_best) {
-                        F_best = zt[z].F;
-                        x_best = zx[z];
-                    }
+                size_t z_best = 0;
+                for (size_t z = 1; z < nz; ++z)
+                    if (zt[z].F < zt[z_best].F) z_best = z;
+                far = far_prepare(c, b, zx, zt, nz, z_best, &fs);
                 const double w = (hi - lo) / ZOOM;
-                lo = fmax(lo, x_best - w);
-                hi = fmin(hi, x_best + w);
+                lo = fmax(lo, zx[z_best] - w);
+                hi = fmin(hi, zx[z_best] + w);
             }
         }
+        if (*x_min == x_interpolated) *F_min = totals_at(c, b, *x_min, c->count).F;
     }
     if (b == BRANCH_VISCOELASTIC) {
         locate_viscoelastic(c, xs, m, j, F_min, x_min);
@@ -2800,7 +2825,12 @@ static void locate_pull_off(mft_contact *c, enum branch b, const double *xs,
         for (size_t i = 0; i < c->active; ++i)
             if (c->release_m[i] > lo && c->release_m[i] <= xs[j]) return;
     }
-    refine_by_brent(c, b, NULL, xs[j], best, lo, F_lo, hi, F_hi, F_min, x_min);
+    /* the probes: the far contacts interpolated from the samples around the lowest */
+    struct far_sum fs;
+    const int far = far_prepare(c, b, xs, ts, m, j, &fs);
+    fs.probes = 0;
+    refine_by_brent(c, b, far ? &fs : NULL, xs[j], best, lo, F_lo, hi, F_hi, F_min, x_min);
+    if (far) c->far_evaluations += fs.probes;
 }
 
 mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double tol,

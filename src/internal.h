@@ -223,8 +223,8 @@ void mft__sort_keys(mft__sort_key *keys, size_t n);
 size_t mft__contact_clustered_blocks(const struct mft_contact *c);
 /* Tests: how many stretches of samples viscoelastic clusters stood for on the last unloading. */
 size_t mft__contact_visco_cluster_proxies(const struct mft_contact *c);
-/* Totals the last viscoelastic pull-off's search took with its far contacts interpolated
- * (grid points and Brent's probes; src/contact.c, locate_viscoelastic). */
+/* Totals the last unloading's pull-off search took with its far contacts interpolated (zoom
+ * points and Brent's probes; src/contact.c, near_totals). */
 size_t mft__contact_far_evaluations(const struct mft_contact *c);
 /* Tests: each such zoom level's totals compared with the exact sums (a pass per point), and the
  * largest deviation, relative, of the load, area or contact line (1 if a count differs). */

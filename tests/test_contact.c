@@ -1063,6 +1063,11 @@ static void clustered_case(double radius_min_m, double radius_max_m, size_t bloc
     assert_int_equal(mft_contact_unload(fast, MFT_UNLOADING_ELASTIC, NAN, 0.0, &Uf, &err), MFT_OK);
     assert_int_equal(mft_contact_unload(direct, MFT_UNLOADING_ELASTIC, NAN, 0.0, &Ud, &err), MFT_OK);
     const size_t elastic_clusters = mft__contact_clustered_blocks(fast);
+    /* the elastic pull-off's zoom, too, took totals with the far contacts interpolated, within
+     * 1e-13 of the exact sums (measured: 1e-15 to 5e-15) */
+    assert_true(mft__contact_far_evaluations(fast) > 0);
+    assert_true(mft__contact_far_evaluations(direct) == 0);
+    assert_true(mft__contact_far_deviation(fast) <= 1e-13);
     support_assert_rel(Uf.pull_off_N, Ud.pull_off_N, 1e-12, "pull-off");
     assert_curves_close(mft_contact_unloading_curve(fast), mft_contact_unloading_curve(direct),
                         1e-12, &differs[1]);
