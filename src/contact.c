@@ -1522,6 +1522,26 @@ static void sum_chunk(const mft_contact *c, enum branch b, const double *xs, siz
     for (size_t j = j0; j < j1; ++j) totals_to_vector(acc[j - j0], part + 4 * j);
 }
 
+/* Own block lb's viscoelastic samples on thread t: by its cluster where it makes one (0 then),
+ * else, with all_chunks, chunk by chunk; returns whether the block is clustered. */
+static int sample_visco_block(const mft_contact *c, const double *xs, size_t m, size_t lb,
+                              int t, int all_chunks) {
+    const size_t chunks = (m + SAMPLE_CHUNK - 1) / SAMPLE_CHUNK;
+    size_t lo, hi;
+    block_range(c, lb, c->active, &lo, &hi);
+    /* fewer samples than a proxy's stretch: a cluster could stand for none */
+    visco_cluster *vc = &c->visco_clusters[t];
+    const double x_top = fmax(xs[0], xs[m - 1]);
+    const int clustered =
+        m >= PROXY_MIN_SAMPLES && visco_cluster_prepare(c, lb, lo, hi, x_top, t, vc);
+    /* the chunks from the lowest approach up (the cluster's checks, cover) */
+    const int down = xs[m - 1] < xs[0];
+    for (size_t q = 0; (clustered || all_chunks) && q < chunks; ++q)
+        sum_chunk(c, BRANCH_VISCOELASTIC, xs, m, lb, down ? chunks - 1 - q : q, NULL,
+                  clustered ? vc : NULL);
+    return clustered;
+}
+
 static void sample_partials(const mft_contact *c, enum branch b, const double *xs, size_t m,
                             size_t lb0, size_t lb1) {
     if (m == 0) return;
@@ -1537,15 +1557,7 @@ static void sample_partials(const mft_contact *c, enum branch b, const double *x
         block_range(c, lb, n, &lo, &hi);
         const int t = mft__thread_index();
         if (b == BRANCH_VISCOELASTIC) {
-            /* fewer samples than a proxy's stretch: a cluster could stand for none */
-            visco_cluster *vc = &c->visco_clusters[t];
-            const double x_top = fmax(xs[0], xs[m - 1]);
-            c->clustered[lb] = (unsigned char)(m >= PROXY_MIN_SAMPLES &&
-                                               visco_cluster_prepare(c, lb, lo, hi, x_top, t, vc));
-            /* the chunks from the lowest approach up (the cluster's checks, cover) */
-            const int down = xs[m - 1] < xs[0];
-            for (size_t q = 0; c->clustered[lb] && q < chunks; ++q)
-                sum_chunk(c, b, xs, m, lb, down ? chunks - 1 - q : q, NULL, vc);
+            c->clustered[lb] = (unsigned char)sample_visco_block(c, xs, m, lb, t, 0);
             continue;
         }
         c->clustered[lb] = (unsigned char)cluster_worth(c, b, lo, hi, xs, m, &r_lo, &r_hi);
@@ -2094,7 +2106,8 @@ static void path_round_fail(const mft_contact *c, path_round *pr, size_t i, mft_
                             mft_error *err) {
 #pragma omp critical(mft_contact_failure)
     if (i < pr->failed_at) {
-        pr->failed_at = i;
+#pragma omp atomic write
+        pr->failed_at = i; /* (read atomically by stream_blocks) */
         pr->failed_status = st;
         mft__error_set(err, st, "contact: asperity at gap %g m: %s", c->gap_m[i],
                        st == MFT_ERR_NOMEM ? "out of memory for its path"
@@ -2169,25 +2182,30 @@ static void take_summary(mft_contact *c, int t, size_t i) {
 }
 
 /* The whole paths of contacts [lo, hi), in parallel, each kept in its thread's store. */
+/* Contact i's whole path on thread t, into its store, and its summary; *done as
+ * path_round_batch keeps it. 0 if it failed (recorded in pr) or the round is stopping. */
+static int integrate_path(mft_contact *c, int t, size_t i, path_round *pr, mft_error *err,
+                          size_t *done) {
+    if (path_round_stopping(pr)) return 0;
+    mft_status st = solve_path(c, t, i, -INFINITY);
+    if (st == MFT_OK && !store_path(c, t, i, c->solvers[t], 0)) st = MFT_ERR_NOMEM;
+    if (st != MFT_OK) {
+        path_round_fail(c, pr, i, st, t, err);
+        return 0;
+    }
+    take_summary(c, t, i);
+    *done = path_round_batch(c, pr, *done);
+    return 1;
+}
+
 static void integrate_paths(mft_contact *c, size_t lo, size_t hi, path_round *pr,
                             mft_error *err) {
 #pragma omp parallel
     {
         size_t done = 0; /* counted pr->batch at a time (path_round_batch) */
 #pragma omp for schedule(dynamic, 4) nowait
-        for (long li = (long)lo; li < (long)hi; ++li) {
-            const size_t i = (size_t)li;
-            const int t = mft__thread_index();
-            if (path_round_stopping(pr)) continue;
-            mft_status st = solve_path(c, t, i, -INFINITY);
-            if (st == MFT_OK && !store_path(c, t, i, c->solvers[t], 0)) st = MFT_ERR_NOMEM;
-            if (st != MFT_OK) {
-                path_round_fail(c, pr, i, st, t, err);
-                continue;
-            }
-            take_summary(c, t, i);
-            done = path_round_batch(c, pr, done);
-        }
+        for (long li = (long)lo; li < (long)hi; ++li)
+            (void)integrate_path(c, mft__thread_index(), (size_t)li, pr, err, &done);
         path_round_count(c, pr, done);
     }
 }
@@ -2365,29 +2383,35 @@ static void pull_off_window(const double *xs, size_t m, size_t j, double *lo, do
     *hi = xs[j >= 2 ? j - 2 : 0];
 }
 
-/* Streamed paths, this part's blocks one after the other: each block's paths are integrated
- * into the (emptied) stores and its samples summed, on the grid of the last release found by
- * last_release. The releases, works and steps of every contact are kept. */
-/* Blocks streamed at a time, per thread: their samples are summed as one set of (block, chunk)
- * tasks, enough for the threads to share whatever the chunks cost (the chunk holding a block's
- * detachments costs most). */
-#define STREAM_BLOCKS_PER_THREAD 2
-
+/* Streamed paths, this part's blocks one task each: a task integrates its block's paths into
+ * its thread's (emptied) store and sums the block's samples, on the grid of the last release
+ * found by last_release, while its nodes are still in the caches (integrating two blocks a
+ * thread and then summing them read the nodes back from memory). The releases, works and steps
+ * of every contact are kept. As many threads as the path budget holds a block each (one at
+ * least: --path-memory 0). */
 static void stream_blocks(mft_contact *c, size_t m, path_round *pr, mft_error *err) {
-    /* no more blocks at a time than the path budget holds (one at least: --path-memory 0) */
     const double block_bytes = (double)c->block_size * PATH_NODES_NOMINAL * 2.0 * sizeof(double);
-    size_t group = (size_t)c->threads * STREAM_BLOCKS_PER_THREAD;
-    if ((double)group * block_bytes > (double)c->path_budget)
-        group = (size_t)fmax(1.0, floor((double)c->path_budget / block_bytes));
-    for (size_t lb = 0; lb < own_blocks(c); lb += group) {
-        const size_t lb1 = lb + group < own_blocks(c) ? lb + group : own_blocks(c);
-        size_t lo, hi, lo_last, hi_last;
-        block_range(c, lb, c->active, &lo, &hi);
-        block_range(c, lb1 - 1, c->active, &lo_last, &hi_last);
-        for (int t = 0; t < c->threads; ++t) c->stores[t].count = 0;
-        integrate_paths(c, lo, hi_last, pr, err);
-        if (pr->stop || pr->failed_at != SIZE_MAX) return;
-        sample_partials(c, BRANCH_VISCOELASTIC, c->sample_m, m, lb, lb1);
+    const int threads = (int)fmax(1.0, fmin((double)c->threads,
+                                            floor((double)c->path_budget / block_bytes)));
+    const long blocks = (long)own_blocks(c);
+#pragma omp parallel num_threads(threads) if (threads > 1)
+    {
+        size_t done = 0; /* counted pr->batch at a time (path_round_batch) */
+#pragma omp for schedule(dynamic, 1) nowait
+        for (long lb = 0; lb < blocks; ++lb) {
+            const int t = mft__thread_index();
+            size_t lo, hi, failed_at;
+            block_range(c, (size_t)lb, c->active, &lo, &hi);
+#pragma omp atomic read
+            failed_at = pr->failed_at;
+            c->stores[t].count = 0;
+            int ok = failed_at == SIZE_MAX;
+            for (size_t i = lo; i < hi && ok; ++i) ok = integrate_path(c, t, i, pr, err, &done);
+            if (!ok) continue; /* failed or stopping: the cycle ends without its samples */
+            c->clustered[lb] =
+                (unsigned char)sample_visco_block(c, c->sample_m, m, (size_t)lb, t, 1);
+        }
+        path_round_count(c, pr, done);
     }
 }
 
