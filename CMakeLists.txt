@@ -8,6 +8,10 @@ set(CMAKE_C_EXTENSIONS OFF)
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
 endif()
+# RelWithDebInfo at -O3 like Release (CMake's default is -O2): a 10^6-cap cycle ran 7 % faster
+# (docs/performance.md), with the same results to the bit (no reassociation without
+# -ffast-math)
+string(REPLACE "-O2" "-O3" CMAKE_C_FLAGS_RELWITHDEBINFO "${CMAKE_C_FLAGS_RELWITHDEBINFO}")
 
 option(MFT_WERROR "Treat warnings as errors" OFF)
 option(MFT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
