@@ -558,11 +558,17 @@ static int rsa_clear(const placed_cap *placed, const grid_cell *cells, size_t g,
     return 1;
 }
 
-/* A batch of candidate positions, x then y, in draw order (their cells: rsa_clearances). */
-static void rsa_draw(gsl_rng *rng, double side, rsa_candidate *batch) {
-    for (size_t j = 0; j < RSA_BATCH; ++j) {
-        batch[j].x_m = (gsl_rng_uniform(rng) - 0.5) * side;
-        batch[j].y_m = (gsl_rng_uniform(rng) - 0.5) * side;
+/* A batch of candidate positions, x then y, in draw order (their cells: rsa_clearances), made
+ * known RSA_CLAIM at a time: *drawn, the candidates drawn so far. */
+#define RSA_CLAIM 256
+static void rsa_draw(gsl_rng *rng, double side, rsa_candidate *batch, size_t *drawn) {
+    for (size_t j0 = 0; j0 < RSA_BATCH; j0 += RSA_CLAIM) {
+        for (size_t j = j0; j < j0 + RSA_CLAIM && j < RSA_BATCH; ++j) {
+            batch[j].x_m = (gsl_rng_uniform(rng) - 0.5) * side;
+            batch[j].y_m = (gsl_rng_uniform(rng) - 0.5) * side;
+        }
+#pragma omp atomic write seq_cst
+        *drawn = j0 + RSA_CLAIM < RSA_BATCH ? j0 + RSA_CLAIM : RSA_BATCH;
     }
 }
 
@@ -572,12 +578,12 @@ static void rsa_cell(rsa_candidate *cd, double half, double cell, size_t g) {
 }
 
 /* The cells and clearances of a batch, RSA_CLAIM candidates at a time for whichever thread
- * claims them next (*claimed: the first not claimed), prefetched RSA_PREFETCH ahead within a
- * claim. */
-#define RSA_CLAIM 256
+ * claims them next (*claimed: the first not claimed), once drawn (*drawn, rsa_draw: a thread
+ * that has decided its batch starts on the candidates drawn while the other draws the rest),
+ * prefetched RSA_PREFETCH ahead within a claim. */
 static void rsa_clearances(const placed_cap *placed, const fast_cell *cells, size_t g,
                            double half, double cell, rsa_candidate *batch, double enough_m,
-                           size_t *claimed) {
+                           size_t *claimed, const size_t *drawn) {
     for (;;) {
         size_t j0;
 #pragma omp atomic capture
@@ -587,6 +593,10 @@ static void rsa_clearances(const placed_cap *placed, const fast_cell *cells, siz
         }
         if (j0 >= RSA_BATCH) return;
         const size_t j1 = j0 + RSA_CLAIM < RSA_BATCH ? j0 + RSA_CLAIM : RSA_BATCH;
+        for (size_t ready = 0; ready < j1;) {
+#pragma omp atomic read seq_cst
+            ready = *drawn;
+        }
         for (size_t j = j0; j < j1 && j < j0 + RSA_PREFETCH; ++j) {
             rsa_cell(&batch[j], half, cell, g);
             rsa_prefetch(cells, g, &batch[j]);
@@ -689,10 +699,10 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     /* the clearances' rounding (fast_cell) widens the decisions' margin */
     const double margin = tie_margin * b_max + CLEARANCE_ERROR * cell;
     const double enough_m = b_min - margin;
-    size_t claimed = 0;
-    rsa_draw(rng, side, batch);
+    size_t claimed = 0, drawn = 0;
+    rsa_draw(rng, side, batch, &drawn);
 #pragma omp parallel if (parallel)
-    rsa_clearances(placed, fast, g, half, cell, batch, enough_m, &claimed);
+    rsa_clearances(placed, fast, g, half, cell, batch, enough_m, &claimed, &drawn);
     size_t k = 0;
     int attempts = 0, failed = 0;
     for (size_t B = 0; k < n; ++B) {
@@ -703,7 +713,7 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
             cell_add(placed, cells, fast, g, half, cell, prev->cap_cell[q - prev->first_cap], q);
         batch_cells_clear(cur, k);
         claimed = 0;
-        int drawn = 0;
+        drawn = 0;
 #pragma omp parallel if (parallel)
         {
 #ifdef _OPENMP
@@ -711,11 +721,8 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
 #else
             const int thread = 0, last = 0;
 #endif
-            if (thread == last) { /* draws the next batch (one thread: first) */
-                rsa_draw(rng, side, next_batch);
-#pragma omp atomic write seq_cst
-                drawn = 1;
-            }
+            if (thread == last) /* draws the next batch (one thread: first) */
+                rsa_draw(rng, side, next_batch, &drawn);
             if (thread == 0) { /* decides this one in order */
                 for (size_t j = 0; j < RSA_BATCH && k < n; ++j) {
                     if (attempts == RSA_MAX_ATTEMPTS) {
@@ -734,11 +741,7 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
                     attempts = 0;
                 }
             }
-            for (int ready = 0; !ready;) {
-#pragma omp atomic read seq_cst
-                ready = drawn;
-            }
-            rsa_clearances(placed, fast, g, half, cell, next_batch, enough_m, &claimed);
+            rsa_clearances(placed, fast, g, half, cell, next_batch, enough_m, &claimed, &drawn);
         }
         if (failed) {
             mft__error_set(err, MFT_ERR_RANGE,
