@@ -10,8 +10,11 @@ if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
 endif()
 # RelWithDebInfo at -O3 like Release (CMake's default is -O2): a 10^6-cap cycle ran 7 % faster
 # (docs/performance.md), with the same results to the bit (no reassociation without
-# -ffast-math)
-string(REPLACE "-O2" "-O3" CMAKE_C_FLAGS_RELWITHDEBINFO "${CMAKE_C_FLAGS_RELWITHDEBINFO}")
+# -ffast-math). Only CMake's own default is replaced: flags a user set are kept.
+if(CMAKE_C_FLAGS_RELWITHDEBINFO STREQUAL "-O2 -g -DNDEBUG")
+  set(CMAKE_C_FLAGS_RELWITHDEBINFO "-O3 -g -DNDEBUG" CACHE STRING
+      "Flags used by the C compiler during RELWITHDEBINFO builds." FORCE)
+endif()
 
 option(MFT_WERROR "Treat warnings as errors" OFF)
 option(MFT_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)

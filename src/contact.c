@@ -237,7 +237,7 @@ struct mft_contact {
     mft__path_table_info table_info;
     double last_release_shift_m; /* tests only (mft__contact_shift_last_release): 0 */
     int direct_samples;          /* tests only (mft__contact_sample_directly): 0 */
-    size_t far_evaluations; /* the last viscoelastic pull-off's, far contacts interpolated */
+    size_t far_evaluations; /* the last pull-off search's totals with far contacts interpolated */
     size_t search_passes;   /* the last search for a load's approach: its bracket and Newton's */
     int far_verify;         /* tests only (mft__contact_verify_far): 0 */
     double far_deviation;   /* ... the interpolated totals' largest deviation from exact sums */
@@ -1526,6 +1526,7 @@ static void sum_chunk(const mft_contact *c, enum branch b, const double *xs, siz
  * else, with all_chunks, chunk by chunk; returns whether the block is clustered. */
 static int sample_visco_block(const mft_contact *c, const double *xs, size_t m, size_t lb,
                               int t, int all_chunks) {
+    if (m == 0) return 0;
     const size_t chunks = (m + SAMPLE_CHUNK - 1) / SAMPLE_CHUNK;
     size_t lo, hi;
     block_range(c, lb, c->active, &lo, &hi);
@@ -1796,29 +1797,37 @@ static void load_and_slope(const mft_contact *c, double delta_m, double *F, doub
  * becomes the left end, and the next step bisects: it crossed a jump-in. Or it landed at the
  * crossing itself, where the sum's rounding (~1e-15 of it) puts it either side: below by at
  * most 1e-12 of the target, the next step is Newton's from the left, doubled (it lands a few
- * ulps right of the crossing), once. Ends when a step is below 1e-15 of Δ: the right end,
- * where F >= target, to that precision (4 evaluations at 10^6 caps from the tangent's bracket,
- * where the bisections after a landing below by rounding made 11); 0 if it has not after
- * ROOT_MAX_ITER evaluations (every other one at least a bisection, but for a step from the
- * left: unreachable for finite ends). */
+ * ulps right of the crossing), twice at most. Ends when a step from the right, or the
+ * bracket, is below 1e-15 of Δ: the right end, where F >= target, to that precision (4
+ * evaluations at 10^6 caps from the tangent's bracket, where the bisections after a landing
+ * below by rounding made 11); 0 if it has not after ROOT_MAX_ITER evaluations (after the steps
+ * from the left, every other one at least a bisection: unreachable for finite ends). */
 static int newton_crossing(const mft_contact *c, double target, double lo, double F_lo,
                            double S_lo, double hi, double F_hi, double S_hi, double *x,
                            size_t *passes) {
     enum { FROM_RIGHT, FROM_LEFT, HALVE } step = FROM_RIGHT;
-    int converged = 0;
+    int converged = 0, lefts = 0;
     for (int it = 0; it < ROOT_MAX_ITER; ++it) {
         double next = 0.5 * (lo + hi);
-        if (step == FROM_RIGHT && S_hi > 0.0)
-            next = hi - (F_hi - target) / S_hi;
-        else if (step == FROM_LEFT && S_lo > 0.0)
-            next = lo + 2.0 * (target - F_lo) / S_lo;
-        /* (before the step is kept inside the bracket: from the right, a step below an ulp
-         * rounds to hi itself) */
-        if (!(hi - next > 1e-15 * fabs(hi))) {
+        int newton = 0; /* a step inside the bracket; else next halves it */
+        if (step == FROM_RIGHT && S_hi > 0.0) {
+            const double n = hi - (F_hi - target) / S_hi;
+            /* (tested before the bracket: a step below an ulp rounds to hi itself) */
+            if (isfinite(n) && !(hi - n > 1e-15 * fabs(hi))) {
+                converged = 1;
+                break;
+            }
+            newton = n > lo && n < hi;
+            if (newton) next = n;
+        } else if (step == FROM_LEFT && S_lo > 0.0) {
+            const double n = lo + 2.0 * (target - F_lo) / S_lo;
+            newton = n > lo && n < hi;
+            if (newton) next = n;
+        }
+        if (!newton && !(hi - next > 1e-15 * fabs(hi))) { /* the bracket below 1e-15 of Δ */
             converged = 1;
             break;
         }
-        if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
         double F, S;
         load_and_slope(c, next, &F, &S);
         *passes += 1;
@@ -1831,9 +1840,15 @@ static int newton_crossing(const mft_contact *c, double target, double lo, doubl
             lo = next;
             F_lo = F;
             S_lo = S;
-            /* at the crossing, by the sum's rounding: from the left once; else bisected */
+            /* at the crossing, by the sum's rounding: from the left, twice at most and not twice
+             * in a row; else bisected */
             const int rounding = target - F <= 1e-12 * fabs(target);
-            step = rounding && step != FROM_LEFT ? FROM_LEFT : HALVE;
+            if (rounding && step != FROM_LEFT && lefts < 2) {
+                ++lefts;
+                step = FROM_LEFT;
+            } else {
+                step = HALVE;
+            }
         }
     }
     *x = hi;
@@ -2181,7 +2196,6 @@ static void take_summary(mft_contact *c, int t, size_t i) {
     c->path_steps[i] = s->steps;
 }
 
-/* The whole paths of contacts [lo, hi), in parallel, each kept in its thread's store. */
 /* Contact i's whole path on thread t, into its store, and its summary; *done as
  * path_round_batch keeps it. 0 if it failed (recorded in pr) or the round is stopping. */
 static int integrate_path(mft_contact *c, int t, size_t i, path_round *pr, mft_error *err,
@@ -2198,6 +2212,7 @@ static int integrate_path(mft_contact *c, int t, size_t i, path_round *pr, mft_e
     return 1;
 }
 
+/* The whole paths of contacts [lo, hi), in parallel, each kept in its thread's store. */
 static void integrate_paths(mft_contact *c, size_t lo, size_t hi, path_round *pr,
                             mft_error *err) {
 #pragma omp parallel
@@ -2387,14 +2402,25 @@ static void pull_off_window(const double *xs, size_t m, size_t j, double *lo, do
  * its thread's (emptied) store and sums the block's samples, on the grid of the last release
  * found by last_release, while its nodes are still in the caches (integrating two blocks a
  * thread and then summing them read the nodes back from memory). The releases, works and steps
- * of every contact are kept. As many threads as the path budget holds a block each (one at
- * least: --path-memory 0). */
+ * of every contact are kept. When the path budget holds less than a block a thread
+ * (--path-memory 0), one block at a time, integrated by every thread. */
 static void stream_blocks(mft_contact *c, size_t m, path_round *pr, mft_error *err) {
     const double block_bytes = (double)c->block_size * PATH_NODES_NOMINAL * 2.0 * sizeof(double);
-    const int threads = (int)fmax(1.0, fmin((double)c->threads,
-                                            floor((double)c->path_budget / block_bytes)));
     const long blocks = (long)own_blocks(c);
-#pragma omp parallel num_threads(threads) if (threads > 1)
+    if ((double)c->threads * block_bytes > (double)c->path_budget) {
+        /* a block a thread is more than the budget: one block at a time, its paths integrated
+         * by every thread, then its samples summed */
+        for (long lb = 0; lb < blocks; ++lb) {
+            size_t lo, hi;
+            block_range(c, (size_t)lb, c->active, &lo, &hi);
+            for (int t = 0; t < c->threads; ++t) c->stores[t].count = 0;
+            integrate_paths(c, lo, hi, pr, err);
+            if (pr->stop || pr->failed_at != SIZE_MAX) return;
+            sample_partials(c, BRANCH_VISCOELASTIC, c->sample_m, m, (size_t)lb, (size_t)lb + 1);
+        }
+        return;
+    }
+#pragma omp parallel
     {
         size_t done = 0; /* counted pr->batch at a time (path_round_batch) */
 #pragma omp for schedule(dynamic, 1) nowait
@@ -2405,7 +2431,8 @@ static void stream_blocks(mft_contact *c, size_t m, path_round *pr, mft_error *e
 #pragma omp atomic read
             failed_at = pr->failed_at;
             c->stores[t].count = 0;
-            int ok = failed_at == SIZE_MAX;
+            /* (a failure below the block is reported whatever the order of the blocks) */
+            int ok = !(failed_at < lo);
             for (size_t i = lo; i < hi && ok; ++i) ok = integrate_path(c, t, i, pr, err, &done);
             if (!ok) continue; /* failed or stopping: the cycle ends without its samples */
             c->clustered[lb] =
@@ -2521,7 +2548,7 @@ static int far_totals_at(const mft_contact *c, const struct far_sum *fs, const d
 typedef struct {
     const mft_contact *c;
     enum branch b;
-    struct far_sum *far; /* not NULL: the far contacts interpolated (locate_viscoelastic) */
+    struct far_sum *far; /* not NULL: the far contacts interpolated (near_totals) */
 } unload_probe;
 
 static double unload_force(double delta_m, void *vp) {
@@ -2594,13 +2621,14 @@ static size_t releases_between(const mft_contact *c, double lo, double hi) {
  * FAR_MARGIN of their span below, are summed directly. The far ones are attached throughout
  * with no release near (or released above: zero), so their total is smooth there: it is the
  * level's totals less the near contacts' at those points, interpolated by the polynomial
- * through them (degree FAR_STENCIL − 1; its error, with the nearest singularity FAR_MARGIN
- * spans away, is below 1e-14 of a contact's load). A probe outside the stencil, or where the
- * polynomial through the inner points differs by more than FAR_CHECK of the far totals, sums
- * every contact instead. The pull-off itself is the exact total at the approach found. (At
- * 10⁶ caps the viscoelastic zoom's two later levels and Brent's probes summed 10⁶ contacts
- * each, a tenth of the viscoelastic unloading's time; the elastic zoom's levels and probes,
- * a third of the elastic unloading's.) */
+ * through them (degree FAR_STENCIL − 1; its error, with the nearest release FAR_MARGIN spans
+ * away, is below 1e-14 of a contact's load; a far contact's complex JKR branch points
+ * δ̄_c e^(±2πi/3) may be nearer on the elastic branch, ~1e-13, measured 5e-15). A probe
+ * outside the stencil, or where the polynomial through the inner points differs by more than
+ * FAR_CHECK of the far totals, sums every contact instead. The pull-off itself is the exact
+ * total at the approach found. (At 10⁶ caps the viscoelastic zoom's two later levels and
+ * Brent's probes summed 10⁶ contacts each, a tenth of the viscoelastic unloading's time; the
+ * elastic zoom's levels and probes, a third of the elastic unloading's.) */
 
 /* Totals at xs[0 .. m) (monotone, m <= VISCO_GRID_MAX) of the contacts of unloading branch b
  * released in [r_lo, r_hi], each evaluated directly: per own block, then the block sums (the

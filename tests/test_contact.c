@@ -668,6 +668,9 @@ typedef struct {
     int streamed; /* Muller paths streamed (budget 0), not kept */
     mft_paths_mode paths;
     const mft_surface *surface;
+    double lens_m, max_load_N; /* 0: R_LENS, 4e-3 N */
+    size_t points;             /* 0: 300 */
+    size_t far_evaluations;    /* the viscoelastic pull-off's interpolated totals */
     mft_status status;
     mft_loading_result L;
     mft_probe_result probe;
@@ -706,13 +709,16 @@ static void *run_part(void *arg) {
     part_run *run = arg;
     mft_error err = {0};
     const mft_contact_split split = {run->part, run->bus->parts, run->block, bus_sum, run};
-    mft_contact *c = mft_contact_create_split(run->surface, &PAPER, R_LENS, 300, &split, &err);
+    mft_contact *c = mft_contact_create_split(run->surface, &PAPER,
+                                              run->lens_m > 0.0 ? run->lens_m : R_LENS,
+                                              run->points ? run->points : 300, &split, &err);
     run->status = c ? MFT_OK : err.status;
     if (c == NULL) return NULL;
     if (run->streamed) mft_contact_set_path_budget(c, 0);
     mft_contact_set_paths(c, run->paths);
     const double beta = mft_beta_from_velocity(&PAPER, 2e-6, V_FACTOR);
-    if ((run->status = mft_contact_load(c, 4e-3, &run->L, &err)) == MFT_OK &&
+    const double max_load_N = run->max_load_N > 0.0 ? run->max_load_N : 4e-3;
+    if ((run->status = mft_contact_load(c, max_load_N, &run->L, &err)) == MFT_OK &&
         (run->status = mft_contact_probe(c, 2e-3, &run->probe, &err)) == MFT_OK) {
         keep_curve(run, 0, mft_contact_loading_curve(c));
         run->status = mft_contact_unload(c, MFT_UNLOADING_ELASTIC, NAN, 0.0, &run->U[0], &err);
@@ -721,14 +727,16 @@ static void *run_part(void *arg) {
             run->status =
                 mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &run->U[1], &err);
         if (run->status == MFT_OK) keep_curve(run, 2, mft_contact_unloading_curve(c));
+        run->far_evaluations = mft__contact_far_evaluations(c);
     }
     mft_contact_free(c);
     return NULL;
 }
 
-/* Runs the cycle in `parts` lockstep parts with blocks of `block` asperities. */
-static void run_split_mode(const mft_surface *s, size_t parts, size_t block, int streamed,
-                           mft_paths_mode paths, part_run *runs) {
+/* Runs the cycle in `parts` lockstep parts with blocks of `block` asperities (a lens, a load
+ * and points as in `like`'s, when not NULL). */
+static void run_split_like(const mft_surface *s, size_t parts, size_t block, int streamed,
+                           mft_paths_mode paths, const part_run *like, part_run *runs) {
     part_bus bus = {.parts = parts};
     assert_int_equal(pthread_barrier_init(&bus.barrier, NULL, (unsigned)parts), 0);
     pthread_t threads[MAX_PARTS];
@@ -736,11 +744,21 @@ static void run_split_mode(const mft_surface *s, size_t parts, size_t block, int
         runs[p] = (part_run){
             .bus = &bus, .part = p, .block = block, .streamed = streamed, .paths = paths,
             .surface = s};
+        if (like != NULL) {
+            runs[p].lens_m = like->lens_m;
+            runs[p].max_load_N = like->max_load_N;
+            runs[p].points = like->points;
+        }
         assert_int_equal(pthread_create(&threads[p], NULL, run_part, &runs[p]), 0);
     }
     for (size_t p = 0; p < parts; ++p) pthread_join(threads[p], NULL);
     pthread_barrier_destroy(&bus.barrier);
     for (size_t p = 0; p < parts; ++p) assert_int_equal(runs[p].status, MFT_OK);
+}
+
+static void run_split_mode(const mft_surface *s, size_t parts, size_t block, int streamed,
+                           mft_paths_mode paths, part_run *runs) {
+    run_split_like(s, parts, block, streamed, paths, NULL, runs);
 }
 
 static void run_split_paths(const mft_surface *s, size_t parts, size_t block, int streamed,
@@ -1067,7 +1085,9 @@ static void clustered_case(double radius_min_m, double radius_max_m, size_t bloc
      * 1e-13 of the exact sums (measured: 1e-15 to 5e-15) */
     assert_true(mft__contact_far_evaluations(fast) > 0);
     assert_true(mft__contact_far_evaluations(direct) == 0);
-    assert_true(mft__contact_far_deviation(fast) <= 1e-13);
+    /* (> 0: a zoom level was compared with exact sums; with none it stays 0) */
+    assert_true(mft__contact_far_deviation(fast) > 0.0 &&
+                mft__contact_far_deviation(fast) <= 1e-13);
     support_assert_rel(Uf.pull_off_N, Ud.pull_off_N, 1e-12, "pull-off");
     assert_curves_close(mft_contact_unloading_curve(fast), mft_contact_unloading_curve(direct),
                         1e-12, &differs[1]);
@@ -1085,7 +1105,8 @@ static void clustered_case(double radius_min_m, double radius_max_m, size_t bloc
     assert_true(far_evaluations >= 33);
     /* those levels against exact sums at each point (measured: 2e-15 to 2e-14; with no margin
      * below the stencil for the near releases, 3e-11 to 9e-11) */
-    assert_true(mft__contact_far_deviation(fast) <= 1e-13);
+    assert_true(mft__contact_far_deviation(fast) > 0.0 &&
+                mft__contact_far_deviation(fast) <= 1e-13);
     assert_true(mft__contact_far_evaluations(direct) == 0);
     assert_true(Uf.paths_tabulated && Ud.paths_tabulated);
     support_assert_rel(Uf.delta_at_pull_off_m, Ud.delta_at_pull_off_m, 1e-9, "its approach");
@@ -1160,6 +1181,32 @@ static void test_sort_keys_like_qsort(void **state) {
     free(b);
 }
 
+/* The pull-off searches' interpolated totals (near_totals) split too: on 5118 caps under a flat
+ * lens, where the viscoelastic zoom takes a level with its far contacts interpolated, 2 and 3
+ * parts (blocks of 256) get the unsplit result to the last bit, kept and streamed. */
+static void test_split_pull_off_zoom(void **state) {
+    (void)state;
+    const mft_surface_spec spec = {MFT_SURFACE_RANDOM, 1.6e-2, 2e7, 40e-6, 2e-6, 100e-6,
+                                   110e-6, NULL};
+    mft_error err = {0};
+    mft_surface *s = mft_surface_generate(&spec, 1000.0, 5, &err);
+    if (s == NULL) fail_msg("%s", err.message);
+    const part_run like = {.lens_m = 1000.0, .max_load_N = 1.0, .points = 200};
+    for (int streamed = 0; streamed < 2; ++streamed) {
+        part_run whole[1], two[2], three[3];
+        run_split_like(s, 1, 256, streamed, MFT_PATHS_TABULATED, &like, whole);
+        run_split_like(s, 2, 256, streamed, MFT_PATHS_TABULATED, &like, two);
+        run_split_like(s, 3, 256, streamed, MFT_PATHS_TABULATED, &like, three);
+        assert_true(whole[0].far_evaluations >= 33); /* a zoom level at least */
+        for (size_t p = 0; p < 2; ++p) assert_same_run(&two[p], &whole[0]);
+        for (size_t p = 0; p < 3; ++p) assert_same_run(&three[p], &whole[0]);
+        free_runs(whole, 1);
+        free_runs(two, 2);
+        free_runs(three, 3);
+    }
+    mft_surface_free(s);
+}
+
 static void test_split_bad_arguments(void **state) {
     (void)state;
     mft_surface *s = paper_random(1.5e-3, 3);
@@ -1197,6 +1244,7 @@ int main(void) {
         cmocka_unit_test(test_aggregated_sums_against_direct),
         cmocka_unit_test(test_clustered_sums_against_direct),
         cmocka_unit_test(test_sort_keys_like_qsort),
+        cmocka_unit_test(test_split_pull_off_zoom),
         cmocka_unit_test(test_split_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
