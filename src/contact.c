@@ -2786,6 +2786,117 @@ static void locate_viscoelastic(mft_contact *c, const double *xs, size_t m, size
     if (*x_min == x_interpolated) *F_min = totals_at(c, BRANCH_VISCOELASTIC, *x_min, c->count).F;
 }
 
+/* The teeth above the releases rel[0 .. nz) (descending) of an elastic zoom's last bracket, top
+ * its top. Just above its release (δ̄_c, where its branch has a vertical tangent) a contact's
+ * load still falls, as −√(δ̄ − δ̄_c), faster than any slope of the others', so the total's
+ * minimum in the tooth above a release lies a hair above the release, not at it: on 5118 caps
+ * (test_contact) 1 pm above, 8e-7 of the pull-off more tensile; Brent's refinement found it or
+ * not as the rounding of the blocks' sums led it. So the total is also evaluated at u = w 2^−k,
+ * k = 1 .. TOOTH_POINTS, above each release (w to the next release above, or to top): against
+ * −A√u + S u, whose minimum is at u*, the nearest u is within √2 of u*, which has 96 % of the
+ * minimum's depth below the release; a finer geometric grid around the lowest then takes
+ * 99.95 %, and Brent's minimiser in u (not in Δ: at 6 µm it resolves no step below ~0.1 pm)
+ * the rest. Far contacts interpolated (fs) when far; *x_interpolated as in locate_pull_off. */
+#define TOOTH_POINTS 16
+typedef struct {
+    unload_probe up;
+    double release_m;
+} tooth_probe;
+
+/* The total at u above the tooth's release. */
+static double tooth_force(double u, void *vp) {
+    tooth_probe *tp = vp;
+    return unload_force(tp->release_m + u, &tp->up);
+}
+
+static void elastic_teeth(mft_contact *c, enum branch b, struct far_sum *fs, int far,
+                          const double *rel, size_t nz, double top, double *F_min,
+                          double *x_min, double *x_interpolated) {
+    enum { MAX_POINTS = (PULL_OFF_ZOOM + 1) * TOOTH_POINTS };
+    double px[MAX_POINTS];
+    totals pt[MAX_POINTS];
+    double base[MAX_POINTS], off[MAX_POINTS]; /* the point's release and u */
+    size_t np = 0;
+    /* descending: the teeth in order, each tooth's points towards its release */
+    for (size_t z = 0; z < nz && z <= PULL_OFF_ZOOM; ++z) {
+        const double r = rel[z], w = (z > 0 ? rel[z - 1] : top) - r;
+        for (int k = 1; k <= TOOTH_POINTS && w > 0.0; ++k) {
+            base[np] = r;
+            off[np] = ldexp(w, -k);
+            px[np] = r + off[np];
+            ++np;
+        }
+    }
+    int interpolated[(MAX_POINTS + VISCO_GRID_MAX - 1) / VISCO_GRID_MAX];
+    for (size_t q0 = 0; q0 < np; q0 += VISCO_GRID_MAX) {
+        const size_t n = np - q0 < VISCO_GRID_MAX ? np - q0 : VISCO_GRID_MAX;
+        int *ip = &interpolated[q0 / VISCO_GRID_MAX];
+        *ip = far && far_totals_at(c, fs, px + q0, n, pt + q0);
+        if (*ip) {
+            c->far_evaluations += n;
+            far_verify(c, b, px + q0, pt + q0, n);
+        } else {
+            totals_at_samples(c, b, px + q0, n, pt + q0);
+        }
+    }
+    size_t best = np;
+    for (size_t q = 0; q < np; ++q)
+        if (pt[q].F < *F_min && (best == np || pt[q].F < pt[best].F)) best = q;
+    if (best == np) return;
+    *F_min = pt[best].F;
+    *x_min = px[best];
+    *x_interpolated = interpolated[best / VISCO_GRID_MAX] ? px[best] : NAN;
+    /* then u = u_best 2^(j/8), j = −8 .. 8 (descending): within 2^(1/16) of u*, 99.95 % of
+     * the depth (Brent's minimiser cannot resolve u below √ε Δ, a tenth of a pm at 6 µm) */
+    enum { FINE = 17 };
+    double fx[FINE];
+    totals ft[FINE];
+    for (int j = 0; j < FINE; ++j)
+        fx[j] = base[best] + off[best] * exp2((double)(FINE / 2 - j) / 8.0);
+    const int fine_interpolated = far && far_totals_at(c, fs, fx, FINE, ft);
+    if (fine_interpolated) {
+        c->far_evaluations += FINE;
+        far_verify(c, b, fx, ft, FINE);
+    } else {
+        totals_at_samples(c, b, fx, FINE, ft);
+    }
+    int jb = -1;
+    for (int j = 0; j < FINE; ++j)
+        if (fx[j] > base[best] && (jb < 0 || ft[j].F < ft[jb].F)) jb = j;
+    if (jb >= 0 && ft[jb].F < *F_min) {
+        *F_min = ft[jb].F;
+        *x_min = fx[jb];
+        *x_interpolated = fine_interpolated ? fx[jb] : NAN;
+    }
+    /* and Brent's minimiser in u itself, between the lowest's neighbours (to 1e-9 of u) */
+    if (jb < 1 || jb + 1 >= FINE || !(fx[jb + 1] > base[best])) return;
+    tooth_probe tp = {{c, b, far ? fs : NULL}, base[best]};
+    gsl_min_fminimizer *fm = gsl_min_fminimizer_alloc(gsl_min_fminimizer_brent);
+    if (fm == NULL) return;
+    gsl_function fn = {tooth_force, &tp};
+    if (far) fs->probes = 0;
+    if (gsl_min_fminimizer_set_with_values(fm, &fn, fx[jb] - tp.release_m, ft[jb].F,
+                                           fx[jb + 1] - tp.release_m, ft[jb + 1].F,
+                                           fx[jb - 1] - tp.release_m, ft[jb - 1].F) ==
+        GSL_SUCCESS) {
+        for (int it = 0; it < ROOT_MAX_ITER; ++it) {
+            if (gsl_min_fminimizer_iterate(fm) != GSL_SUCCESS) break;
+            if (gsl_min_test_interval(gsl_min_fminimizer_x_lower(fm),
+                                      gsl_min_fminimizer_x_upper(fm), 0.0, 1e-9) == GSL_SUCCESS)
+                break;
+        }
+        const double x = tp.release_m + gsl_min_fminimizer_x_minimum(fm);
+        const double F = totals_at(c, b, x, c->count).F; /* the exact total */
+        if (F < *F_min) {
+            *F_min = F;
+            *x_min = x;
+            *x_interpolated = NAN;
+        }
+    }
+    if (far) c->far_evaluations += fs->probes;
+    gsl_min_fminimizer_free(fm);
+}
+
 /* Pull-off: the lowest sample brackets the minimum with its neighbours; Brent's minimiser
  * refines it on the continuous total (for elastic unloading a bracket never contains a release,
  * since releases are samples themselves). */
@@ -2851,6 +2962,7 @@ static void locate_pull_off(mft_contact *c, enum branch b, const double *xs,
                             *x_min = zx[z];
                             x_interpolated = interpolated ? zx[z] : NAN;
                         }
+                    elastic_teeth(c, b, &fs, far, zx, nz, hi, F_min, x_min, &x_interpolated);
                     break;
                 }
                 size_t z_best = 0;

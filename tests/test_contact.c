@@ -230,6 +230,19 @@ static mft_surface *paper_random(double side_m, unsigned long seed) {
     return s;
 }
 
+/* 5118 caps of radii [radius_min_m, radius_max_m] (16 mm square, 2 µm height spread) under a
+ * nearly flat lens (FLAT_LENS): most caps touch (bench/bench.sh), dense on the scale of 200
+ * samples. */
+static const double FLAT_LENS = 1000.0;
+static mft_surface *flat_lens_random(double radius_min_m, double radius_max_m) {
+    const mft_surface_spec spec = {MFT_SURFACE_RANDOM, 1.6e-2, 2e7, 40e-6, 2e-6, radius_min_m,
+                                   radius_max_m, NULL};
+    mft_error err = {0};
+    mft_surface *s = mft_surface_generate(&spec, FLAT_LENS, 5, &err);
+    if (s == NULL) fail_msg("%s", err.message);
+    return s;
+}
+
 /* The gaps of MODEL.md section 5, computed here from the surface independently of the
  * library's sorted arrays. */
 static void gaps_of(const mft_surface *s, double lens_radius, double *gap) {
@@ -403,6 +416,41 @@ static void test_viscoelastic_pull_off_in_the_sawtooth(void **state) {
     support_assert_rel(-mft_contact_unloading_load_N(c, U.delta_at_pull_off_m), U.pull_off_N,
                        1e-12, "load at the pull-off approach");
     mft_contact_free(c);
+    mft_surface_free(s);
+}
+
+/* Elastic unloading without release samples (5118 caps, 200 samples): just above its release a
+ * contact's load still falls (its branch's vertical tangent at δ̄_c), so the deepest point of
+ * the tooth above a release is a hair above it. Evaluated at the releases only, the pull-off
+ * was 8e-7 less tensile with blocks of 1024 than with 64 or 256 (where Brent's refinement found
+ * the tooth's minimum, 1 pm above the release, to 8e-11). Now the blocks agree to 1e-12
+ * (measured 4e-16), and no point of a 6000-point scan from 2 pm below to 4 pm above is more
+ * tensile (1e-12; before: 8e-7). */
+static void test_elastic_pull_off_in_the_teeth(void **state) {
+    (void)state;
+    mft_surface *s = flat_lens_random(100e-6, 110e-6);
+    mft_error err = {0};
+    const size_t blocks[] = {64, 256, 1024};
+    double po[3];
+    for (int k = 0; k < 3; ++k) {
+        const mft_contact_split split = {0, 1, blocks[k], NULL, NULL};
+        mft_contact *c = mft_contact_create_split(s, &PAPER, FLAT_LENS, 200, &split, &err);
+        assert_non_null(c);
+        mft_loading_result L;
+        mft_unloading_result U;
+        assert_int_equal(mft_contact_load(c, 1.0, &L, &err), MFT_OK);
+        assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_ELASTIC, NAN, 0.0, &U, &err),
+                         MFT_OK);
+        po[k] = U.pull_off_N;
+        double F_scan = INFINITY;
+        for (int j = 0; j <= 6000; ++j)
+            F_scan = fmin(F_scan, mft_contact_unloading_load_N(
+                                      c, U.delta_at_pull_off_m + (j - 2000) * 1e-15));
+        assert_true(U.pull_off_N >= -F_scan * (1.0 - 1e-12));
+        mft_contact_free(c);
+    }
+    support_assert_rel(po[2], po[0], 1e-12, "pull-off, blocks of 1024 and 64");
+    support_assert_rel(po[1], po[0], 1e-12, "pull-off, blocks of 256 and 64");
     mft_surface_free(s);
 }
 
@@ -1053,12 +1101,9 @@ static void test_aggregated_sums_against_direct(void **state) {
  * match exact sums to 1e-13, and the pull-off's place the direct sums' to 1e-9. */
 static void clustered_case(double radius_min_m, double radius_max_m, size_t block,
                            int clustered, int visco_clustered) {
-    const mft_surface_spec spec = {MFT_SURFACE_RANDOM, 1.6e-2, 2e7, 40e-6, 2e-6, radius_min_m,
-                                   radius_max_m, NULL};
-    const double lens_m = 1000.0; /* nearly flat: most caps touch (bench/bench.sh) */
+    const double lens_m = FLAT_LENS;
+    mft_surface *s = flat_lens_random(radius_min_m, radius_max_m);
     mft_error err = {0};
-    mft_surface *s = mft_surface_generate(&spec, lens_m, 5, &err);
-    if (s == NULL) fail_msg("%s", err.message);
     const mft_contact_split split = {0, 1, block, NULL, NULL};
     mft_contact *fast = mft_contact_create_split(s, &PAPER, lens_m, 200, &split, &err);
     mft_contact *direct = mft_contact_create_split(s, &PAPER, lens_m, 200, &split, &err);
@@ -1186,12 +1231,8 @@ static void test_sort_keys_like_qsort(void **state) {
  * parts (blocks of 256) get the unsplit result to the last bit, kept and streamed. */
 static void test_split_pull_off_zoom(void **state) {
     (void)state;
-    const mft_surface_spec spec = {MFT_SURFACE_RANDOM, 1.6e-2, 2e7, 40e-6, 2e-6, 100e-6,
-                                   110e-6, NULL};
-    mft_error err = {0};
-    mft_surface *s = mft_surface_generate(&spec, 1000.0, 5, &err);
-    if (s == NULL) fail_msg("%s", err.message);
-    const part_run like = {.lens_m = 1000.0, .max_load_N = 1.0, .points = 200};
+    mft_surface *s = flat_lens_random(100e-6, 110e-6);
+    const part_run like = {.lens_m = FLAT_LENS, .max_load_N = 1.0, .points = 200};
     for (int streamed = 0; streamed < 2; ++streamed) {
         part_run whole[1], two[2], three[3];
         run_split_like(s, 1, 256, streamed, MFT_PATHS_TABULATED, &like, whole);
@@ -1236,6 +1277,7 @@ int main(void) {
         cmocka_unit_test(test_first_crossing_of_max_load),
         cmocka_unit_test(test_first_crossing_in_a_long_sawtooth),
         cmocka_unit_test(test_viscoelastic_pull_off_in_the_sawtooth),
+        cmocka_unit_test(test_elastic_pull_off_in_the_teeth),
         cmocka_unit_test(test_bad_calls),
         cmocka_unit_test(test_unloading_progress_and_stop),
         cmocka_unit_test(test_split_cycle_equals_unsplit),
