@@ -2732,6 +2732,20 @@ static void far_verify(mft_contact *c, enum branch b, const double *gx, const to
     }
 }
 
+/* Totals of branch b at xs[0 .. m) (monotone, m <= VISCO_GRID_MAX): with the far contacts
+ * interpolated when far and far_totals_at can (counted, and verified in tests), else every
+ * contact summed; whether they were interpolated. */
+static int zoom_totals(mft_contact *c, enum branch b, const struct far_sum *fs, int far,
+                       const double *xs, size_t m, totals *out) {
+    if (far && far_totals_at(c, fs, xs, m, out)) {
+        c->far_evaluations += m;
+        far_verify(c, b, xs, out, m);
+        return 1;
+    }
+    totals_at_samples(c, b, xs, m, out);
+    return 0;
+}
+
 /* Viscoelastic pull-off. Each contact's load goes to zero at its release with an infinite slope
  * (ā ∝ u^(n/(n+1)) at distance u), so between samples the total is a sawtooth, a tooth per
  * release: at 10⁴ contacts teeth of ~5e-5 of the total, a few per nm, where the samples are
@@ -2757,12 +2771,7 @@ static void locate_viscoelastic(mft_contact *c, const double *xs, size_t m, size
         if (M > cap) M = cap;
         for (size_t q = 0; q < M; ++q)
             gx[q] = q + 1 == M ? lo : hi - (hi - lo) * (double)q / (double)(M - 1);
-        const int interpolated = far && far_totals_at(c, &fs, gx, M, gt);
-        if (interpolated) {
-            c->far_evaluations += M;
-            far_verify(c, BRANCH_VISCOELASTIC, gx, gt, M);
-        } else
-            totals_at_samples(c, BRANCH_VISCOELASTIC, gx, M, gt);
+        const int interpolated = zoom_totals(c, BRANCH_VISCOELASTIC, &fs, far, gx, M, gt);
         k = 0;
         for (size_t q = 1; q < M; ++q)
             if (gt[q].F < gt[k].F) k = q;
@@ -2830,14 +2839,7 @@ static void elastic_teeth(mft_contact *c, enum branch b, struct far_sum *fs, int
     int interpolated[(MAX_POINTS + VISCO_GRID_MAX - 1) / VISCO_GRID_MAX];
     for (size_t q0 = 0; q0 < np; q0 += VISCO_GRID_MAX) {
         const size_t n = np - q0 < VISCO_GRID_MAX ? np - q0 : VISCO_GRID_MAX;
-        int *ip = &interpolated[q0 / VISCO_GRID_MAX];
-        *ip = far && far_totals_at(c, fs, px + q0, n, pt + q0);
-        if (*ip) {
-            c->far_evaluations += n;
-            far_verify(c, b, px + q0, pt + q0, n);
-        } else {
-            totals_at_samples(c, b, px + q0, n, pt + q0);
-        }
+        interpolated[q0 / VISCO_GRID_MAX] = zoom_totals(c, b, fs, far, px + q0, n, pt + q0);
     }
     size_t best = np;
     for (size_t q = 0; q < np; ++q)
@@ -2853,13 +2855,7 @@ static void elastic_teeth(mft_contact *c, enum branch b, struct far_sum *fs, int
     totals ft[FINE];
     for (int j = 0; j < FINE; ++j)
         fx[j] = base[best] + off[best] * exp2((double)(FINE / 2 - j) / 8.0);
-    const int fine_interpolated = far && far_totals_at(c, fs, fx, FINE, ft);
-    if (fine_interpolated) {
-        c->far_evaluations += FINE;
-        far_verify(c, b, fx, ft, FINE);
-    } else {
-        totals_at_samples(c, b, fx, FINE, ft);
-    }
+    const int fine_interpolated = zoom_totals(c, b, fs, far, fx, FINE, ft);
     int jb = -1;
     for (int j = 0; j < FINE; ++j)
         if (fx[j] > base[best] && (jb < 0 || ft[j].F < ft[jb].F)) jb = j;
@@ -2948,13 +2944,7 @@ static void locate_pull_off(mft_contact *c, enum branch b, const double *xs,
                     nz = ZOOM + 1;
                     for (int z = 0; z <= ZOOM; ++z) zx[z] = lo + (hi - lo) * z / ZOOM;
                 }
-                const int interpolated = far && far_totals_at(c, &fs, zx, nz, zt);
-                if (interpolated) {
-                    c->far_evaluations += nz;
-                    far_verify(c, b, zx, zt, nz);
-                } else {
-                    totals_at_samples(c, b, zx, nz, zt);
-                }
+                const int interpolated = zoom_totals(c, b, &fs, far, zx, nz, zt);
                 if (last) {
                     for (size_t z = 0; z < nz; ++z)
                         if (zt[z].F < *F_min) {
