@@ -179,8 +179,12 @@ static void cluster_tree_release(cluster_tree *ct) {
  * (g, ln R), and the virtual contacts' paths from the table (visco_cluster_prepare). */
 typedef struct visco_cluster {
     size_t lo, hi; /* the block's contacts */
+    /* a release group's contacts (ascending; see visco_groups_make), NULL for a block's */
+    const size_t *members;
+    size_t member_count;
+    double width_m; /* the span of the gaps (a block's) or of u (a group's): see *_far */
     double w[CLUSTER_V];
-    double g_m[CLUSTER_QE];
+    double g_m[CLUSTER_V]; /* the virtual contacts' gaps */
     double delta0_m[CLUSTER_QR], a0_m[CLUSTER_QR], F0_N[CLUSTER_QR];
     size_t offset[CLUSTER_V], count[CLUSTER_V], switch_index[CLUSTER_V];
     double K[CLUSTER_V], start_bar[CLUSTER_V], detach_bar[CLUSTER_V];
@@ -189,7 +193,52 @@ typedef struct visco_cluster {
     double checked_m; /* the lowest approach where its check passed on this sampling (+∞) */
     int weights;
     size_t proxies; /* stretches it stood for on the last unloading (tests) */
+    size_t group_samples; /* samples a group stood for directly on the last unloading (tests) */
+    int state; /* a group's: 0 not prepared yet, 1 ready, −1 not usable */
+    /* a block's release groups on this sampling (NULL: none); a group's, its block's */
+    struct visco_groups *groups;
 } visco_cluster;
+
+/* A block's contacts in release groups, one per thread (see visco_groups_make). */
+typedef struct visco_groups {
+    int count, capacity;
+    int thread;             /* whose solver prepares them */
+    visco_cluster *group;   /* [capacity] */
+    size_t *members;        /* [block size]: the groups' contacts, group after group */
+    sort_key *keys, *keys_tmp; /* [block size]: the contacts by u */
+    double *t;              /* [block size]: ln R of the block's contacts */
+    int *id;                /* [block size]: their groups */
+    double slope_m;         /* b of u = g + b ln R */
+    size_t samples; /* earlier samplings' groups' group_samples on this unloading (tests) */
+} visco_groups;
+
+/* A release group spans at most GROUP_SPAN samples' spacing of u and holds GROUP_MIN contacts at
+ * least (see visco_groups_make). */
+#define GROUP_SPAN 1.0
+#define GROUP_MIN (3 * CLUSTER_V)
+
+static int visco_groups_alloc(visco_groups *vg, size_t block) {
+    vg->capacity = (int)(block / CLUSTER_V) + 2; /* groups of more than CLUSTER_V, the rest */
+    vg->group = calloc((size_t)vg->capacity, sizeof *vg->group);
+    vg->members = malloc(block * sizeof *vg->members);
+    vg->keys = malloc(block * sizeof *vg->keys);
+    vg->keys_tmp = malloc(block * sizeof *vg->keys_tmp);
+    vg->t = malloc(block * sizeof *vg->t);
+    vg->id = malloc(block * sizeof *vg->id);
+    return vg->group != NULL && vg->members != NULL && vg->keys != NULL &&
+           vg->keys_tmp != NULL && vg->t != NULL && vg->id != NULL;
+}
+
+static void visco_groups_release(visco_groups *vg) {
+    for (int g = 0; vg->group != NULL && g < vg->capacity; ++g)
+        for (int k = 0; k < 2; ++k) free(vg->group[g].nodes.v[k]);
+    free(vg->group);
+    free(vg->members);
+    free(vg->keys);
+    free(vg->keys_tmp);
+    free(vg->t);
+    free(vg->id);
+}
 
 struct mft_contact {
     mft_material material;
@@ -254,6 +303,9 @@ struct mft_contact {
     mft__jkr_table *jkr_table; /* the JKR branch for the curve samples */
     struct cluster_tree *clusters; /* one per thread (clustered sums, sample_partials) */
     struct visco_cluster *visco_clusters; /* one per thread (the same on Muller paths) */
+    struct visco_groups *visco_groups;    /* one per thread (a block's release groups) */
+    double group_span;  /* a release group's span of u, in samples (GROUP_SPAN; tests) */
+    size_t group_min;   /* ... its contacts at least (GROUP_MIN; tests) */
     unsigned char *clustered;      /* per own block: its samples are summed by clusters */
     /* per own block, its viscoelastic cluster's weights (CLUSTER_V) as last computed, for the
      * contacts [lo, hi) of visco_weights_range[2 lb ..]: the pull-off's window asks for them
@@ -306,6 +358,8 @@ void mft_contact_free(mft_contact *c) {
     for (int t = 0; c->visco_clusters && t < c->threads; ++t)
         for (int k = 0; k < 2; ++k) free(c->visco_clusters[t].nodes.v[k]);
     free(c->visco_clusters);
+    for (int t = 0; c->visco_groups && t < c->threads; ++t) visco_groups_release(&c->visco_groups[t]);
+    free(c->visco_groups);
     free(c->clustered);
     free(c->visco_weights);
     free(c->visco_weights_range);
@@ -417,6 +471,9 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     if (c->jkr_table != NULL) mft__jkr_table_init(c->jkr_table);
     c->clusters = calloc((size_t)c->threads, sizeof *c->clusters);
     c->visco_clusters = calloc((size_t)c->threads, sizeof *c->visco_clusters);
+    c->visco_groups = calloc((size_t)c->threads, sizeof *c->visco_groups);
+    c->group_span = GROUP_SPAN;
+    c->group_min = GROUP_MIN;
     c->clustered = calloc(c->block_end - c->block_first + 1, 1);
     const size_t own = c->block_end - c->block_first + 1;
     c->visco_weights = malloc(own * CLUSTER_V * sizeof(double));
@@ -424,9 +481,11 @@ static mft_contact *contact_create(const mft_surface *surface, const mft_materia
     for (size_t lb = 0; c->visco_weights_range != NULL && lb < 2 * own; ++lb)
         c->visco_weights_range[lb] = SIZE_MAX; /* none yet */
     int clusters_ok = c->clusters != NULL && c->visco_clusters != NULL && c->clustered != NULL &&
-                      c->visco_weights != NULL && c->visco_weights_range != NULL;
+                      c->visco_weights != NULL && c->visco_weights_range != NULL &&
+                      c->visco_groups != NULL;
     for (int t = 0; clusters_ok && t < c->threads; ++t)
-        clusters_ok = cluster_tree_alloc(&c->clusters[t], c->block_size < n ? c->block_size : n);
+        clusters_ok = cluster_tree_alloc(&c->clusters[t], c->block_size < n ? c->block_size : n) &&
+                      visco_groups_alloc(&c->visco_groups[t], c->block_size < n ? c->block_size : n);
     /* the widest block vector: 4 totals per sample (or zoom point), or one value per block */
     const size_t points = samples > PULL_OFF_ZOOM + 1 ? samples : PULL_OFF_ZOOM + 1;
     c->vector_width = 4 * points > c->blocks ? 4 * points : c->blocks;
@@ -1140,26 +1199,12 @@ static mft__path_view visco_cluster_view(const mft_contact *c, const visco_clust
                             0};
 }
 
-/* The cluster of own block lb's active asperities [lo, hi) on the last viscoelastic unloading
- * (their releases known), with thread t's solver, for samples up to x_top: 0 when they are too
- * few, their radii too spread, no sample is far enough above their releases, or a virtual path
- * fails. */
-static int visco_cluster_prepare(const mft_contact *c, size_t lb, size_t lo, size_t hi,
-                                 double x_top, int t, visco_cluster *vc) {
-    double r_lo, r_hi;
-    if (c->table == NULL || c->direct_samples || hi - lo < 2 * CLUSTER_LEAF ||
-        !radii_clusterable(c, lo, hi, &r_lo, &r_hi))
-        return 0;
-    double release_hi = -INFINITY;
-    for (size_t i = lo; i < hi; ++i) release_hi = fmax(release_hi, c->release_m[i]);
-    if (!(x_top - release_hi >= VISCO_CLUSTER_REACH * (c->gap_m[hi - 1] - c->gap_m[lo])))
-        return 0; /* (the pull-off's window, among the releases) */
-    double cos_e[CLUSTER_QE], cos_r[CLUSTER_QR], t_pts[CLUSTER_QR];
-    lobatto_cosines(CLUSTER_QE, cos_e);
+/* The radii R_k of the Lobatto points t_pts of [ln r_lo, ln r_hi], their scales into vc. */
+static void visco_cluster_scales(const mft_contact *c, double r_lo, double r_hi, double *t_pts,
+                                 double *R, visco_cluster *vc) {
+    double cos_r[CLUSTER_QR];
     lobatto_cosines(CLUSTER_QR, cos_r);
-    lobatto_on(c->gap_m[lo], c->gap_m[hi - 1], CLUSTER_QE, cos_e, vc->g_m);
     lobatto_on(log(r_lo), log(r_hi), CLUSTER_QR, cos_r, t_pts);
-    double R[CLUSTER_QR];
     for (int k = 0; k < CLUSTER_QR; ++k) {
         R[k] = k == 0 ? r_lo : k + 1 == CLUSTER_QR ? r_hi : exp(t_pts[k]);
         mft_jkr_scales sc;
@@ -1169,36 +1214,22 @@ static int visco_cluster_prepare(const mft_contact *c, size_t lb, size_t lo, siz
         vc->a0_m[k] = sc.a0_m;
         vc->F0_N[k] = sc.F0_N;
     }
-    double *cached = c->visco_weights + lb * CLUSTER_V;
-    size_t *range = c->visco_weights_range + 2 * lb;
-    if (range[0] == lo && range[1] == hi) {
-        memcpy(vc->w, cached, sizeof vc->w);
-    } else {
-        for (int v = 0; v < CLUSTER_V; ++v) vc->w[v] = 0.0;
-        double le[CLUSTER_QE], lt[CLUSTER_QR];
-        for (size_t i = lo; i < hi; ++i) {
-            mft__lobatto_basis(vc->g_m, CLUSTER_QE, c->gap_m[i], le);
-            mft__lobatto_basis(t_pts, CLUSTER_QR, log(c->radius_m[i]), lt);
-            for (int j = 0; j < CLUSTER_QE; ++j)
-                for (int k = 0; k < CLUSTER_QR; ++k) vc->w[j * CLUSTER_QR + k] += le[j] * lt[k];
-        }
-        memcpy(cached, vc->w, sizeof vc->w);
-        range[0] = lo;
-        range[1] = hi;
-    }
-    vc->release_lo_m = INFINITY;
-    vc->release_hi_m = release_hi;
-    for (size_t i = lo; i < hi; ++i) vc->release_lo_m = fmin(vc->release_lo_m, c->release_m[i]);
+}
+
+/* The virtual contacts' paths (those weighted) at the gaps g_m and radii R, with thread t's
+ * solver, from the table; their highest release and the contacts' into detach_hi_m. 0 when
+ * the weights are as many as the contacts or a virtual path fails. */
+static int visco_cluster_paths(const mft_contact *c, int t, const double *R, visco_cluster *vc) {
     vc->weights = 0;
     for (int v = 0; v < CLUSTER_V; ++v) vc->weights += vc->w[v] != 0.0;
-    if ((size_t)vc->weights >= hi - lo) return 0;
+    if ((size_t)vc->weights >= vc->member_count) return 0;
     vc->nodes.count = 0;
     vc->detach_hi_m = vc->release_hi_m;
     mft_muller_path *solver = c->solvers[t];
     for (int v = 0; v < CLUSTER_V; ++v) {
         if (vc->w[v] == 0.0) continue;
-        const int j = v / CLUSTER_QR, k = v % CLUSTER_QR;
-        const double d_s = (c->loading.delta_max_m - vc->g_m[j]) / vc->delta0_m[k];
+        const int k = v % CLUSTER_QR;
+        const double d_s = (c->loading.delta_max_m - vc->g_m[v]) / vc->delta0_m[k];
         const double a_s = mft_jkr_a_bar_from_delta_bar(d_s);
         vc->K[v] = mft_muller_K(&c->material, R[k], c->beta);
         vc->start_bar[v] = d_s;
@@ -1215,12 +1246,202 @@ static int visco_cluster_prepare(const mft_contact *c, size_t lb, size_t lo, siz
         vc->switch_index[v] = pv.switch_index;
         vc->detach_bar[v] = mft_muller_path_summary(solver)->delta_bar_detach;
         vc->detach_hi_m =
-            fmax(vc->detach_hi_m, vc->g_m[j] + vc->detach_bar[v] * vc->delta0_m[k]);
+            fmax(vc->detach_hi_m, vc->g_m[v] + vc->detach_bar[v] * vc->delta0_m[k]);
     }
-    vc->lo = lo;
-    vc->hi = hi;
     vc->checked_m = INFINITY;
     return 1;
+}
+
+/* The cluster of own block lb's active asperities [lo, hi) on the last viscoelastic unloading
+ * (their releases known), with thread t's solver, for samples up to x_top: 0 when they are too
+ * few, their radii too spread, no sample is far enough above their releases, or a virtual path
+ * fails. */
+static int visco_cluster_prepare(const mft_contact *c, size_t lb, size_t lo, size_t hi,
+                                 double x_top, int t, visco_cluster *vc) {
+    double r_lo, r_hi;
+    vc->groups = NULL;
+    if (c->table == NULL || c->direct_samples || hi - lo < 2 * CLUSTER_LEAF ||
+        !radii_clusterable(c, lo, hi, &r_lo, &r_hi))
+        return 0;
+    double release_hi = -INFINITY;
+    for (size_t i = lo; i < hi; ++i) release_hi = fmax(release_hi, c->release_m[i]);
+    vc->width_m = c->gap_m[hi - 1] - c->gap_m[lo];
+    if (!(x_top - release_hi >= VISCO_CLUSTER_REACH * vc->width_m))
+        return 0; /* (the pull-off's window, among the releases) */
+    double cos_e[CLUSTER_QE], g_pts[CLUSTER_QE], t_pts[CLUSTER_QR], R[CLUSTER_QR];
+    lobatto_cosines(CLUSTER_QE, cos_e);
+    lobatto_on(c->gap_m[lo], c->gap_m[hi - 1], CLUSTER_QE, cos_e, g_pts);
+    visco_cluster_scales(c, r_lo, r_hi, t_pts, R, vc);
+    for (int v = 0; v < CLUSTER_V; ++v) vc->g_m[v] = g_pts[v / CLUSTER_QR];
+    double *cached = c->visco_weights + lb * CLUSTER_V;
+    size_t *range = c->visco_weights_range + 2 * lb;
+    if (range[0] == lo && range[1] == hi) {
+        memcpy(vc->w, cached, sizeof vc->w);
+    } else {
+        for (int v = 0; v < CLUSTER_V; ++v) vc->w[v] = 0.0;
+        double le[CLUSTER_QE], lt[CLUSTER_QR];
+        for (size_t i = lo; i < hi; ++i) {
+            mft__lobatto_basis(g_pts, CLUSTER_QE, c->gap_m[i], le);
+            mft__lobatto_basis(t_pts, CLUSTER_QR, log(c->radius_m[i]), lt);
+            for (int j = 0; j < CLUSTER_QE; ++j)
+                for (int k = 0; k < CLUSTER_QR; ++k) vc->w[j * CLUSTER_QR + k] += le[j] * lt[k];
+        }
+        memcpy(cached, vc->w, sizeof vc->w);
+        range[0] = lo;
+        range[1] = hi;
+    }
+    vc->release_lo_m = INFINITY;
+    vc->release_hi_m = release_hi;
+    for (size_t i = lo; i < hi; ++i) vc->release_lo_m = fmin(vc->release_lo_m, c->release_m[i]);
+    vc->members = NULL;
+    vc->member_count = hi - lo;
+    vc->lo = lo;
+    vc->hi = hi;
+    return visco_cluster_paths(c, t, R, vc);
+}
+
+/* Release groups (the stretches of samples just above a block's releases).
+ *
+ * Below the stretches its cluster stands for, a block's contacts went one by one: at 10^6 caps
+ * ~33 direct evaluations a contact, in the ~30 samples above its release, where the singularity
+ * there keeps the Chebyshev proxies out. But a contact's release is, to ~1 % of a sample's
+ * spacing on the benchmark, g + a + b ln R (b < 0: δ0 and δ̄_d both grow with R), so in the
+ * coordinates (u = g + b ln R, ln R) a contact's contribution at x is singular only near
+ * u = x − a, and the contacts of a narrow range of u sum like a block's cluster wherever x is
+ * VISCO_CLUSTER_REACH of their span of u above every real and virtual release (the Bernstein
+ * ellipse of parameter CLUSTER_RHO_E around the span then leaves the singularity out: ρ = 16
+ * wants 3.5 spans). A group spans at most GROUP_SPAN of the samples' spacing and stands, at
+ * each sample so far above it, for its GROUP_MIN or more contacts by its weighted virtual
+ * contacts (CLUSTER_V at most); with the same tests as a block's (its proxies, and the check
+ * against its contacts' own sum at the lowest sample it stands for). Below that the contacts
+ * go one by one. b is fitted (least squares) to the block's releases; a poor fit only widens
+ * the span of the virtual releases, and so the reach, never the error. */
+
+/* Release group vc of block vg (its contacts and release range set), prepared: its weights in
+ * (u, ln R), its virtual contacts and their paths (thread vg->thread's solver). */
+static int visco_group_prepare(const mft_contact *c, const visco_groups *vg, visco_cluster *vc) {
+    const size_t n = vc->member_count;
+    const double b = vg->slope_m;
+    double r_lo = INFINITY, r_hi = 0.0, u_lo = INFINITY, u_hi = -INFINITY;
+    const size_t lo = vc->lo;
+    for (size_t p = 0; p < n; ++p) {
+        const size_t i = vc->members[p];
+        const double u = c->gap_m[i] + b * vg->t[i - lo];
+        r_lo = fmin(r_lo, c->radius_m[i]);
+        r_hi = fmax(r_hi, c->radius_m[i]);
+        u_lo = fmin(u_lo, u);
+        u_hi = fmax(u_hi, u);
+    }
+    if (!(u_hi > u_lo) || !(r_hi > r_lo)) return 0;
+    double cos_e[CLUSTER_QE], u_pts[CLUSTER_QE], t_pts[CLUSTER_QR], R[CLUSTER_QR];
+    lobatto_cosines(CLUSTER_QE, cos_e);
+    lobatto_on(u_lo, u_hi, CLUSTER_QE, cos_e, u_pts);
+    visco_cluster_scales(c, r_lo, r_hi, t_pts, R, vc);
+    for (int v = 0; v < CLUSTER_V; ++v)
+        vc->g_m[v] = u_pts[v / CLUSTER_QR] - b * t_pts[v % CLUSTER_QR];
+    for (int v = 0; v < CLUSTER_V; ++v) vc->w[v] = 0.0;
+    double le[CLUSTER_QE], lt[CLUSTER_QR];
+    for (size_t p = 0; p < n; ++p) {
+        const size_t i = vc->members[p];
+        const double t = vg->t[i - lo];
+        mft__lobatto_basis(u_pts, CLUSTER_QE, c->gap_m[i] + b * t, le);
+        mft__lobatto_basis(t_pts, CLUSTER_QR, t, lt);
+        for (int j = 0; j < CLUSTER_QE; ++j)
+            for (int k = 0; k < CLUSTER_QR; ++k) vc->w[j * CLUSTER_QR + k] += le[j] * lt[k];
+    }
+    vc->width_m = u_hi - u_lo;
+    return visco_cluster_paths(c, vg->thread, R, vc);
+}
+
+/* Block [lo, hi)'s release groups for the samples xs[0 .. m) (their spacing sets the span),
+ * on thread t: 0 when there would be none (too few contacts a span). The contacts left out of
+ * every group (in spans of fewer than the minimum) are the last group's, never usable. */
+static int visco_groups_make(const mft_contact *c, size_t lo, size_t hi, const double *xs,
+                             size_t m, int t, visco_groups *vg) {
+    for (int g = 0; g < vg->count; ++g) vg->samples += vg->group[g].group_samples;
+    vg->count = 0;
+    const size_t n = hi - lo;
+    const size_t min = c->group_min > CLUSTER_V ? c->group_min : CLUSTER_V + 1;
+    if (m < 2 || n < min) return 0;
+    const double span = c->group_span * fabs(xs[0] - xs[m - 1]) / (double)(m - 1);
+    /* b: the least-squares slope of release − g on ln R */
+    double mean_t = 0.0, mean_y = 0.0;
+    for (size_t i = lo; i < hi; ++i) {
+        vg->t[i - lo] = log(c->radius_m[i]);
+        mean_t += vg->t[i - lo];
+        mean_y += c->release_m[i] - c->gap_m[i];
+    }
+    mean_t /= (double)n;
+    mean_y /= (double)n;
+    double stt = 0.0, sty = 0.0;
+    for (size_t i = lo; i < hi; ++i) {
+        const double dt = vg->t[i - lo] - mean_t;
+        stt += dt * dt;
+        sty += dt * (c->release_m[i] - c->gap_m[i] - mean_y);
+    }
+    vg->slope_m = stt > 0.0 ? sty / stt : 0.0;
+    double u_lo = INFINITY, u_hi = -INFINITY;
+    for (size_t i = lo; i < hi; ++i) {
+        const double u = c->gap_m[i] + vg->slope_m * vg->t[i - lo];
+        vg->keys[i - lo] = (sort_key){u, i};
+        u_lo = fmin(u_lo, u);
+        u_hi = fmax(u_hi, u);
+    }
+    /* too few contacts a span on average: none */
+    if (!(span > 0.0) || !((double)n * span >= (double)min * (u_hi - u_lo))) return 0;
+    sort_keys_with(vg->keys, vg->keys_tmp, n);
+    int groups = 0;
+    size_t loose = 0;
+    for (size_t p0 = 0, p1; p0 < n; p0 = p1) {
+        for (p1 = p0 + 1; p1 < n && vg->keys[p1].value - vg->keys[p0].value <= span; ++p1) {}
+        const int id = p1 - p0 >= min && groups + 1 < vg->capacity ? groups++ : -1;
+        loose += id < 0 ? p1 - p0 : 0;
+        if (id >= 0) vg->group[id].width_m = vg->keys[p1 - 1].value - vg->keys[p0].value;
+        for (size_t p = p0; p < p1; ++p) vg->id[vg->keys[p].index - lo] = id;
+    }
+    if (groups == 0) return 0;
+    vg->count = groups + (loose > 0);
+    for (int g = 0; g < vg->count; ++g) {
+        visco_cluster *vc = &vg->group[g];
+        vc->member_count = 0;
+        vc->release_lo_m = INFINITY;
+        vc->release_hi_m = -INFINITY;
+        vc->group_samples = 0;
+        vc->state = g < groups ? 0 : -1;
+        vc->groups = vg;
+        vc->lo = lo;
+        vc->hi = hi;
+    }
+    for (size_t i = lo; i < hi; ++i) {
+        const int id = vg->id[i - lo];
+        vg->group[id < 0 ? groups : id].member_count += 1;
+    }
+    size_t at = 0;
+    for (int g = 0; g < vg->count; ++g) {
+        vg->group[g].members = vg->members + at;
+        at += vg->group[g].member_count;
+        vg->group[g].member_count = 0;
+    }
+    for (size_t i = lo; i < hi; ++i) { /* ascending in each group: the paths' order in memory */
+        const int id = vg->id[i - lo];
+        visco_cluster *vc = &vg->group[id < 0 ? groups : id];
+        ((size_t *)vc->members)[vc->member_count++] = i;
+        vc->release_lo_m = fmin(vc->release_lo_m, c->release_m[i]);
+        vc->release_hi_m = fmax(vc->release_hi_m, c->release_m[i]);
+    }
+    vg->thread = t;
+    return 1;
+}
+
+/* Whether cluster vc may stand for its contacts at approach x: a block's always (prepared
+ * with it); a release group once prepared, which it is (once) when x is its reach above its
+ * contacts' releases (its virtual ones are known only then). */
+static int visco_cluster_ready(const mft_contact *c, visco_cluster *vc, double x) {
+    if (vc->members == NULL) return 1;
+    if (vc->state == 0 && x > vc->release_hi_m &&
+        x - vc->release_hi_m >= VISCO_CLUSTER_REACH * vc->width_m)
+        vc->state = visco_group_prepare(c, vc->groups, vc) ? 1 : -1;
+    return vc->state == 1;
 }
 
 /* The cluster's weighted sum at the points x[0 .. count) (monotone), into v (zeroed here). */
@@ -1230,11 +1451,11 @@ static void visco_cluster_values(const mft_contact *c, const visco_cluster *vc, 
     for (int vi = 0; vi < CLUSTER_V; ++vi) {
         const double w = vc->w[vi];
         if (w == 0.0) continue;
-        const int j = vi / CLUSTER_QR, k = vi % CLUSTER_QR;
+        const int k = vi % CLUSTER_QR;
         const mft__path_view pv = visco_cluster_view(c, vc, vi);
         mft__path_cursor cursor = {0};
         for (int q = 0; q < count; ++q) {
-            const double d_bar = (x[q] - vc->g_m[j]) / vc->delta0_m[k];
+            const double d_bar = (x[q] - vc->g_m[vi]) / vc->delta0_m[k];
             const double a_bar = mft__path_view_a_bar_at(&pv, d_bar, &cursor);
             const double a_m = vc->a0_m[k] * a_bar;
             v[q].F += w * vc->F0_N[k] * mft_jkr_load_bar(a_bar, d_bar);
@@ -1244,11 +1465,45 @@ static void visco_cluster_values(const mft_contact *c, const visco_cluster *vc, 
     }
 }
 
-/* Whether every contact of the cluster is attached at x, VISCO_CLUSTER_REACH block widths above
- * every real and virtual release. */
-static int visco_cluster_far(const mft_contact *c, const visco_cluster *vc, double x) {
-    const double width = c->gap_m[vc->hi - 1] - c->gap_m[vc->lo];
-    return x > vc->release_hi_m && x - vc->detach_hi_m >= VISCO_CLUSTER_REACH * width;
+/* Whether every contact of the cluster is attached at x, VISCO_CLUSTER_REACH of its width (of
+ * gaps, or a group's of u) above every real and virtual release. */
+static int visco_cluster_far(const visco_cluster *vc, double x) {
+    return x > vc->release_hi_m && x - vc->detach_hi_m >= VISCO_CLUSTER_REACH * vc->width_m;
+}
+
+/* The cluster's contact p of member_count. */
+static size_t visco_cluster_member(const visco_cluster *vc, size_t p) {
+    return vc->members != NULL ? vc->members[p] : vc->lo + p;
+}
+
+/* Whether the cluster's value at x (*value) is its contacts' own sum there to tol of its size;
+ * a point at or above one where it passed is not checked again (see visco_cluster_proxy). */
+static int visco_cluster_checked(const mft_contact *c, visco_cluster *vc, double x,
+                                 const totals *value, double tol) {
+    if (x >= vc->checked_m) return 1;
+    totals exact = {0.0, 0.0, 0.0, 0};
+    double size[3] = {0.0, 0.0, 0.0};
+    size_t hint = 0; /* the contact before's interval: neighbours' paths are alike */
+    for (size_t p = 0; p < vc->member_count; ++p) {
+        const size_t i = visco_cluster_member(vc, p);
+        if (p + PATH_PREFETCH < vc->member_count)
+            prefetch_path(c, visco_cluster_member(vc, p + PATH_PREFETCH), hint);
+        walker w = {.cursor = {.k = hint}, .v = path_of(c, i)};
+        totals one = {0.0, 0.0, 0.0, 0};
+        walk_contact(c, BRANCH_VISCOELASTIC, i, &w, &x, 1, &one);
+        hint = w.cursor.k;
+        exact.F += one.F;
+        exact.A += one.A;
+        exact.L += one.L;
+        size[0] += fabs(one.F);
+        size[1] += one.A;
+        size[2] += one.L;
+    }
+    if (!(fabs(exact.F - value->F) <= tol * size[0] && fabs(exact.A - value->A) <= tol * size[1] &&
+          fabs(exact.L - value->L) <= tol * size[2]))
+        return 0;
+    vc->checked_m = x;
+    return 1;
 }
 
 /* Whether the cluster may stand for its contacts on [x0, x1] (see above); its values at the
@@ -1258,12 +1513,13 @@ static int visco_cluster_proxy(const mft_contact *c, visco_cluster *vc, double x
                                double tail_tol, const double *last_w, const double *before_w,
                                totals *v) {
     const double mid = 0.5 * (x0 + x1), half = 0.5 * fabs(x1 - x0);
-    if (!visco_cluster_far(c, vc, fmin(x0, x1))) return 0;
+    if (!visco_cluster_ready(c, vc, fmin(x0, x1)) || !visco_cluster_far(vc, fmin(x0, x1)))
+        return 0;
     for (int vi = 0; vi < CLUSTER_V; ++vi) {
         if (vc->w[vi] == 0.0) continue;
-        const int j = vi / CLUSTER_QR, k = vi % CLUSTER_QR;
+        const int k = vi % CLUSTER_QR;
         const double d0 = vc->delta0_m[k];
-        const double centre = (mid - vc->g_m[j]) / d0;
+        const double centre = (mid - vc->g_m[vi]) / d0;
         if (!outside_ellipse(vc->detach_bar[vi], 0.0, centre, half / d0, PROXY_RHO) ||
             (start_singular &&
              !outside_ellipse(vc->start_bar[vi], 0.0, centre, half / d0, PROXY_RHO)))
@@ -1278,37 +1534,13 @@ static int visco_cluster_proxy(const mft_contact *c, visco_cluster *vc, double x
      * detachment, x − g = δ̄_d δ0, recedes as x rises): it is not checked again (the cluster
      * walks its samples upwards, cover). */
     const int q = x0 < x1 ? 0 : PROXY_DEGREE;
-    if (pts[q] >= vc->checked_m) {
-        vc->proxies += 1;
-        return 1;
-    }
-    totals exact = {0.0, 0.0, 0.0, 0};
-    double size[3] = {0.0, 0.0, 0.0};
-    size_t hint = 0; /* the contact before's interval: neighbours' paths are alike */
-    for (size_t i = vc->lo; i < vc->hi; ++i) {
-        if (i + PATH_PREFETCH < vc->hi) prefetch_path(c, i + PATH_PREFETCH, hint);
-        walker w = {.cursor = {.k = hint}, .v = path_of(c, i)};
-        totals one = {0.0, 0.0, 0.0, 0};
-        walk_contact(c, BRANCH_VISCOELASTIC, i, &w, &pts[q], 1, &one);
-        hint = w.cursor.k;
-        exact.F += one.F;
-        exact.A += one.A;
-        exact.L += one.L;
-        size[0] += fabs(one.F);
-        size[1] += one.A;
-        size[2] += one.L;
-    }
-    if (!(fabs(exact.F - v[q].F) <= tail_tol * size[0] &&
-          fabs(exact.A - v[q].A) <= tail_tol * size[1] &&
-          fabs(exact.L - v[q].L) <= tail_tol * size[2]))
-        return 0;
-    vc->checked_m = pts[q];
+    if (!visco_cluster_checked(c, vc, pts[q], &v[q], tail_tol)) return 0;
     vc->proxies += 1;
     return 1;
 }
 
 /* What cover walks over the samples: contact i (with its walker) or, ct not NULL, a block's
- * cluster tree, or, vc not NULL, a block's viscoelastic cluster. */
+ * cluster tree, or, vc not NULL, a block's viscoelastic cluster or one of its release groups. */
 typedef struct {
     size_t i;
     walker *w;
@@ -1329,7 +1561,7 @@ static int subject_proxy(const chunk_walk *cw, const subject *s, double x0, doub
     double pts[PROXY_DEGREE + 1];
     if (s->vc != NULL) {
         lobatto_points(cw, x0, x1, pts);
-        *contacts = s->vc->hi - s->vc->lo;
+        *contacts = s->vc->member_count;
         return visco_cluster_proxy(c, s->vc, x0, x1, pts, cw->start_singular, cw->tail_tol,
                                    cw->last_w, cw->before_w, v);
     }
@@ -1363,23 +1595,76 @@ static void cover(chunk_walk *cw, const subject *s, size_t ja, size_t jb, int no
 
 /* Whether a stretch [x0, x1] the subject could not be proxied on is worth splitting for it: for
  * a viscoelastic cluster only when a part of it is far above the releases (the rest goes to its
- * contacts from this node on, as they would go without clusters). */
+ * groups or contacts from this node on, as they would go without it). */
 static int subject_splits(const chunk_walk *cw, const subject *s, double x0, double x1) {
-    return s->vc == NULL || visco_cluster_far(cw->c, s->vc, fmax(x0, x1));
+    return s->vc == NULL ||
+           (visco_cluster_ready(cw->c, s->vc, fmax(x0, x1)) && visco_cluster_far(s->vc, fmax(x0, x1)));
+}
+
+/* The cluster's contacts one by one on samples [ja, jb), each as cover takes it. */
+static void cover_members(chunk_walk *cw, const visco_cluster *vc, size_t ja, size_t jb,
+                          int node) {
+    size_t hint = 0; /* as in visco_cluster_checked */
+    for (size_t p = 0; p < vc->member_count; ++p) {
+        const size_t i = visco_cluster_member(vc, p);
+        if (p + PATH_PREFETCH < vc->member_count)
+            prefetch_path(cw->c, visco_cluster_member(vc, p + PATH_PREFETCH), hint);
+        walker w = {.cursor = {.k = hint}, .v = path_of(cw->c, i)};
+        const subject one = {i, &w, NULL, NULL};
+        cover(cw, &one, ja, jb, node);
+        hint = w.cursor.k;
+    }
+}
+
+/* Release group vc on samples [ja, jb): its weighted virtual contacts at the samples where it is
+ * far above its releases (a prefix or a suffix), when there are fewer of them than its contacts'
+ * proxies would take and its check passes there; its contacts directly at the others. 0 when it
+ * does not (its contacts then take them all). */
+static int group_direct(chunk_walk *cw, visco_cluster *vc, size_t ja, size_t jb) {
+    const double *xs = cw->xs;
+    const int down = xs[jb - 1] < xs[ja];
+    size_t fa = ja, fb = jb; /* the far ones */
+    if (down)
+        for (fb = ja; fb < jb && visco_cluster_far(vc, xs[fb]); ++fb) {}
+    else
+        for (fa = jb; fa > ja && visco_cluster_far(vc, xs[fa - 1]); --fa) {}
+    const size_t count = fb - fa;
+    if (count == 0 ||
+        count * (size_t)vc->weights > (size_t)(PROXY_DEGREE + 1) * vc->member_count)
+        return 0;
+    totals v[SAMPLE_CHUNK];
+    visco_cluster_values(cw->c, vc, xs + fa, (int)count, v);
+    const size_t lowest = down ? count - 1 : 0;
+    if (!visco_cluster_checked(cw->c, vc, xs[fa + lowest], &v[lowest], cw->tail_tol)) return 0;
+    for (size_t q = 0; q < count; ++q) {
+        totals *t = &cw->acc[fa + q - cw->j0];
+        t->F += v[q].F;
+        t->A += v[q].A;
+        t->L += v[q].L;
+        t->N += vc->member_count;
+    }
+    vc->group_samples += count;
+    if (fa > ja) cover_members(cw, vc, ja, fa, -1);
+    if (fb < jb) cover_members(cw, vc, fb, jb, -1);
+    return 1;
 }
 
 /* The subject on samples [ja, jb) at tree node `node`, not proxied: a contact directly, a
  * cluster tree by its nodes, a viscoelastic cluster by its contacts (each as cover takes it). */
 static void subject_direct(chunk_walk *cw, const subject *s, size_t ja, size_t jb, int node) {
-    if (s->vc != NULL) {
-        size_t hint = 0; /* as in visco_cluster_proxy's check */
-        for (size_t i = s->vc->lo; i < s->vc->hi; ++i) {
-            if (i + PATH_PREFETCH < s->vc->hi) prefetch_path(cw->c, i + PATH_PREFETCH, hint);
-            walker w = {.cursor = {.k = hint}, .v = path_of(cw->c, i)};
-            const subject one = {i, &w, NULL, NULL};
-            cover(cw, &one, ja, jb, node);
-            hint = w.cursor.k;
+    visco_cluster *vc = s->vc;
+    if (vc != NULL) {
+        if (vc->members == NULL && vc->groups != NULL) { /* a block's: by its groups */
+            for (int g = 0; g < vc->groups->count; ++g) {
+                const subject group = {0, NULL, NULL, &vc->groups->group[g]};
+                cover(cw, &group, ja, jb, node);
+            }
+            return;
         }
+        if (vc->members != NULL && visco_cluster_ready(cw->c, vc, fmax(cw->xs[ja], cw->xs[jb - 1])) &&
+            group_direct(cw, vc, ja, jb))
+            return;
+        cover_members(cw, vc, ja, jb, node);
         return;
     }
     totals *acc = cw->acc + (ja - cw->j0);
@@ -1535,6 +1820,8 @@ static int sample_visco_block(const mft_contact *c, const double *xs, size_t m, 
     const double x_top = fmax(xs[0], xs[m - 1]);
     const int clustered =
         m >= PROXY_MIN_SAMPLES && visco_cluster_prepare(c, lb, lo, hi, x_top, t, vc);
+    if (clustered && visco_groups_make(c, lo, hi, xs, m, t, &c->visco_groups[t]))
+        vc->groups = &c->visco_groups[t];
     /* the chunks from the lowest approach up (the cluster's checks, cover) */
     const int down = xs[m - 1] < xs[0];
     for (size_t q = 0; (clustered || all_chunks) && q < chunks; ++q)
@@ -2361,6 +2648,21 @@ size_t mft__contact_visco_cluster_proxies(const mft_contact *c) {
     return k;
 }
 
+size_t mft__contact_visco_group_samples(const mft_contact *c) {
+    size_t k = 0;
+    for (int t = 0; t < c->threads; ++t) {
+        const visco_groups *vg = &c->visco_groups[t];
+        k += vg->samples;
+        for (int g = 0; g < vg->count; ++g) k += vg->group[g].group_samples;
+    }
+    return k;
+}
+
+void mft__contact_visco_groups(mft_contact *c, double span, size_t min) {
+    c->group_span = span;
+    c->group_min = min;
+}
+
 void mft__contact_shift_last_release(mft_contact *c, double shift_m) {
     c->last_release_shift_m = shift_m;
 }
@@ -2997,7 +3299,12 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
     MFT__RETURN_IF(visco && !mft__is_positive(beta), err, MFT_ERR_RANGE,
                    "contact: beta = %g must be finite and > 0", beta);
     c->unloaded = 0;
-    for (int t = 0; t < c->threads; ++t) c->visco_clusters[t].proxies = 0;
+    for (int t = 0; t < c->threads; ++t) {
+        visco_groups *vg = &c->visco_groups[t];
+        c->visco_clusters[t].proxies = 0;
+        vg->samples = 0;
+        for (int g = 0; g < vg->count; ++g) vg->group[g].group_samples = 0;
+    }
     c->far_evaluations = 0;
     c->far_deviation = 0.0;
     const enum branch b = visco ? BRANCH_VISCOELASTIC : BRANCH_ELASTIC;

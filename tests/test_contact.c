@@ -11,6 +11,9 @@
 #include <string.h>
 
 #include <pthread.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include <cmocka.h>
 
@@ -1172,6 +1175,70 @@ static void clustered_case(double radius_min_m, double radius_max_m, size_t bloc
     mft_surface_free(s);
 }
 
+/* Release groups (src/contact.c, visco_groups_make): just above a block's releases its
+ * contacts sum, in narrow ranges of u = g + b ln R, like the block's cluster far above them. On
+ * 5118 caps and 200 samples a group of the default span (a sample's spacing) would hold a few
+ * dozen contacts, too few (none is made); with a span of 5 samples and 110 contacts at least
+ * they stand for 711 samples (none of their proxies: a block's own cluster takes over first
+ * here). The viscoelastic curve then matches the direct sums to 1e-12 of its size (measured:
+ * 1e-14 to 1e-13) and differs from the curve without groups, the pull-off within 1e-12, the
+ * hysteresis the same bits; and one thread gives the bits of two. */
+static mft_contact *grouped_cycle(const mft_surface *s, int direct, double span, size_t min,
+                                  mft_unloading_result *U) {
+    mft_error err = {0};
+    const mft_contact_split split = {0, 1, 1024, NULL, NULL};
+    mft_contact *c = mft_contact_create_split(s, &PAPER, FLAT_LENS, 200, &split, &err);
+    assert_non_null(c);
+    mft__contact_sample_directly(c, direct);
+    mft__contact_visco_groups(c, span, min);
+    mft_contact_set_paths(c, MFT_PATHS_TABULATED);
+    mft_loading_result L;
+    assert_int_equal(mft_contact_load(c, 1.0, &L, &err), MFT_OK);
+    const double beta = mft_beta_from_velocity(&PAPER, VELOCITIES[1], V_FACTOR);
+    assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, U, &err),
+                     MFT_OK);
+    return c;
+}
+
+static void test_release_groups_against_direct(void **state) {
+    (void)state;
+    mft_surface *s = flat_lens_random(100e-6, 110e-6);
+    mft_unloading_result Ud, Ug, U0, U1;
+    mft_contact *direct = grouped_cycle(s, 1, 5.0, 110, &Ud);
+    mft_contact *grouped = grouped_cycle(s, 0, 5.0, 110, &Ug);
+    mft_contact *plain = grouped_cycle(s, 0, 1.0, 3 * 108, &U0);
+    assert_true(mft__contact_visco_group_samples(direct) == 0);
+    assert_true(mft__contact_visco_group_samples(plain) == 0);
+    const size_t samples = mft__contact_visco_group_samples(grouped);
+    assert_true(samples > 0);
+    int differs[2] = {0, 0};
+    assert_curves_close(mft_contact_unloading_curve(grouped), mft_contact_unloading_curve(direct),
+                        1e-12, &differs[0]);
+    assert_curves_close(mft_contact_unloading_curve(grouped), mft_contact_unloading_curve(plain),
+                        1e-12, &differs[1]);
+    assert_true(differs[0] && differs[1]); /* the groups' sums, not the others' bits */
+    support_assert_rel(Ug.pull_off_N, Ud.pull_off_N, 1e-12, "viscoelastic pull-off");
+    assert_true(Ug.hysteresis_J == Ud.hysteresis_J);
+#ifdef _OPENMP
+    const int threads = omp_get_max_threads();
+    omp_set_num_threads(1);
+    mft_contact *one = grouped_cycle(s, 0, 5.0, 110, &U1);
+    omp_set_num_threads(threads);
+    assert_memory_equal(&U1, &Ug, sizeof U1);
+    const mft_curve a = mft_contact_unloading_curve(one), b = mft_contact_unloading_curve(grouped);
+    assert_int_equal(a.count, b.count);
+    assert_memory_equal(a.force_N, b.force_N, a.count * sizeof(double));
+    assert_memory_equal(a.area_m2, b.area_m2, a.count * sizeof(double));
+    mft_contact_free(one);
+#else
+    (void)U1;
+#endif
+    mft_contact_free(direct);
+    mft_contact_free(grouped);
+    mft_contact_free(plain);
+    mft_surface_free(s);
+}
+
 static void test_clustered_sums_against_direct(void **state) {
     (void)state;
     clustered_case(100e-6, 110e-6, 0, 1, 0);
@@ -1285,6 +1352,7 @@ int main(void) {
         cmocka_unit_test(test_tabulated_paths_against_direct),
         cmocka_unit_test(test_aggregated_sums_against_direct),
         cmocka_unit_test(test_clustered_sums_against_direct),
+        cmocka_unit_test(test_release_groups_against_direct),
         cmocka_unit_test(test_sort_keys_like_qsort),
         cmocka_unit_test(test_split_pull_off_zoom),
         cmocka_unit_test(test_split_bad_arguments),
