@@ -209,7 +209,7 @@ typedef struct visco_groups {
     double *t;              /* [block size]: ln R of the block's contacts */
     int *id;                /* [block size]: their groups */
     double slope_m;         /* b of u = g + b ln R */
-    size_t samples; /* earlier samplings' groups' group_samples on this unloading (tests) */
+    size_t samples, proxies; /* earlier samplings' groups' counts on this unloading (tests) */
 } visco_groups;
 
 /* A release group spans at most GROUP_SPAN samples' spacing of u and holds GROUP_MIN contacts at
@@ -1314,8 +1314,11 @@ static int visco_cluster_prepare(const mft_contact *c, size_t lb, size_t lo, siz
  * each sample so far above it, for its GROUP_MIN or more contacts by its weighted virtual
  * contacts (CLUSTER_V at most); with the same tests as a block's (its proxies, and the check
  * against its contacts' own sum at the lowest sample it stands for). Below that the contacts
- * go one by one. b is fitted (least squares) to the block's releases; a poor fit only widens
- * the span of the virtual releases, and so the reach, never the error. */
+ * go one by one. b is fitted (least squares) to the block's releases. A poor fit would bring
+ * the singularity nearer in ln R, which no a priori test here bounds (the reach is measured in
+ * u, from the real and virtual releases): the check is then what holds the error (on the
+ * benchmark the fit is good to 1 % of a span, and no check failed for n = 0.2–0.5, 2–20 µm/s,
+ * radii 92–110 µm, 1000–2000 samples at 10^6 caps). */
 
 /* Release group vc of block vg (its contacts and release range set), prepared: its weights in
  * (u, ln R), its virtual contacts and their paths (thread vg->thread's solver). */
@@ -1332,7 +1335,7 @@ static int visco_group_prepare(const mft_contact *c, const visco_groups *vg, vis
         u_lo = fmin(u_lo, u);
         u_hi = fmax(u_hi, u);
     }
-    if (!(u_hi > u_lo) || !(r_hi > r_lo)) return 0;
+    if (!(u_hi > u_lo)) return 0; /* (equal radii: the points in ln R coincide, as a block's) */
     double cos_e[CLUSTER_QE], u_pts[CLUSTER_QE], t_pts[CLUSTER_QR], R[CLUSTER_QR];
     lobatto_cosines(CLUSTER_QE, cos_e);
     lobatto_on(u_lo, u_hi, CLUSTER_QE, cos_e, u_pts);
@@ -1358,12 +1361,23 @@ static int visco_group_prepare(const mft_contact *c, const visco_groups *vg, vis
  * every group (in spans of fewer than the minimum) are the last group's, never usable. */
 static int visco_groups_make(const mft_contact *c, size_t lo, size_t hi, const double *xs,
                              size_t m, int t, visco_groups *vg) {
-    for (int g = 0; g < vg->count; ++g) vg->samples += vg->group[g].group_samples;
+    for (int g = 0; g < vg->count; ++g) {
+        vg->samples += vg->group[g].group_samples;
+        vg->proxies += vg->group[g].proxies;
+    }
     vg->count = 0;
     const size_t n = hi - lo;
     const size_t min = c->group_min > CLUSTER_V ? c->group_min : CLUSTER_V + 1;
     if (m < 2 || n < min) return 0;
     const double span = c->group_span * fabs(xs[0] - xs[m - 1]) / (double)(m - 1);
+    /* u ≈ the release less a: too few contacts a span by their releases (with a margin of 2,
+     * the pull-off's zoom grids nearly always) is none, before the fit */
+    double release_lo = INFINITY, release_hi = -INFINITY;
+    for (size_t i = lo; i < hi; ++i) {
+        release_lo = fmin(release_lo, c->release_m[i]);
+        release_hi = fmax(release_hi, c->release_m[i]);
+    }
+    if (!(2.0 * (double)n * span >= (double)min * (release_hi - release_lo))) return 0;
     /* b: the least-squares slope of release − g on ln R */
     double mean_t = 0.0, mean_y = 0.0;
     for (size_t i = lo; i < hi; ++i) {
@@ -1406,7 +1420,7 @@ static int visco_groups_make(const mft_contact *c, size_t lo, size_t hi, const d
         vc->member_count = 0;
         vc->release_lo_m = INFINITY;
         vc->release_hi_m = -INFINITY;
-        vc->group_samples = 0;
+        vc->group_samples = vc->proxies = 0;
         vc->state = g < groups ? 0 : -1;
         vc->groups = vg;
         vc->lo = lo;
@@ -2648,15 +2662,21 @@ size_t mft__contact_visco_cluster_proxies(const mft_contact *c) {
     return k;
 }
 
-size_t mft__contact_visco_group_samples(const mft_contact *c) {
+/* The release groups' samples (proxies = 0) or proxied stretches (1) on the last unloading. */
+static size_t group_counts(const mft_contact *c, int proxies) {
     size_t k = 0;
     for (int t = 0; t < c->threads; ++t) {
         const visco_groups *vg = &c->visco_groups[t];
-        k += vg->samples;
-        for (int g = 0; g < vg->count; ++g) k += vg->group[g].group_samples;
+        k += proxies ? vg->proxies : vg->samples;
+        for (int g = 0; g < vg->count; ++g)
+            k += proxies ? vg->group[g].proxies : vg->group[g].group_samples;
     }
     return k;
 }
+
+size_t mft__contact_visco_group_samples(const mft_contact *c) { return group_counts(c, 0); }
+
+size_t mft__contact_visco_group_proxies(const mft_contact *c) { return group_counts(c, 1); }
 
 void mft__contact_visco_groups(mft_contact *c, double span, size_t min) {
     c->group_span = span;
@@ -3302,8 +3322,8 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
     for (int t = 0; t < c->threads; ++t) {
         visco_groups *vg = &c->visco_groups[t];
         c->visco_clusters[t].proxies = 0;
-        vg->samples = 0;
-        for (int g = 0; g < vg->count; ++g) vg->group[g].group_samples = 0;
+        vg->samples = vg->proxies = 0;
+        for (int g = 0; g < vg->count; ++g) vg->group[g].group_samples = vg->group[g].proxies = 0;
     }
     c->far_evaluations = 0;
     c->far_deviation = 0.0;

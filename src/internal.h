@@ -223,9 +223,11 @@ void mft__sort_keys(mft__sort_key *keys, size_t n);
 size_t mft__contact_clustered_blocks(const struct mft_contact *c);
 /* Tests: how many stretches of samples viscoelastic clusters stood for on the last unloading. */
 size_t mft__contact_visco_cluster_proxies(const struct mft_contact *c);
-/* ... and the samples release groups stood for directly; the groups' span of u in samples'
- * spacings and their fewest contacts (tests; src/contact.c, visco_groups_make). */
+/* ... and the samples release groups stood for directly, and the stretches they stood for by
+ * their proxies; the groups' span of u in samples' spacings and their fewest contacts (tests;
+ * src/contact.c, visco_groups_make). */
 size_t mft__contact_visco_group_samples(const struct mft_contact *c);
+size_t mft__contact_visco_group_proxies(const struct mft_contact *c);
 void mft__contact_visco_groups(struct mft_contact *c, double span, size_t min);
 /* Totals the last unloading's pull-off search took with its far contacts interpolated (zoom
  * points and Brent's probes; src/contact.c, near_totals). */

@@ -722,6 +722,8 @@ typedef struct {
     double lens_m, max_load_N; /* 0: R_LENS, 4e-3 N */
     size_t points;             /* 0: 300 */
     size_t far_evaluations;    /* the viscoelastic pull-off's interpolated totals */
+    double group_span;         /* > 0: release groups forced (mft__contact_visco_groups) */
+    size_t group_min, group_samples;
     mft_status status;
     mft_loading_result L;
     mft_probe_result probe;
@@ -767,6 +769,7 @@ static void *run_part(void *arg) {
     if (c == NULL) return NULL;
     if (run->streamed) mft_contact_set_path_budget(c, 0);
     mft_contact_set_paths(c, run->paths);
+    if (run->group_span > 0.0) mft__contact_visco_groups(c, run->group_span, run->group_min);
     const double beta = mft_beta_from_velocity(&PAPER, 2e-6, V_FACTOR);
     const double max_load_N = run->max_load_N > 0.0 ? run->max_load_N : 4e-3;
     if ((run->status = mft_contact_load(c, max_load_N, &run->L, &err)) == MFT_OK &&
@@ -779,6 +782,7 @@ static void *run_part(void *arg) {
                 mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &run->U[1], &err);
         if (run->status == MFT_OK) keep_curve(run, 2, mft_contact_unloading_curve(c));
         run->far_evaluations = mft__contact_far_evaluations(c);
+        run->group_samples = mft__contact_visco_group_samples(c);
     }
     mft_contact_free(c);
     return NULL;
@@ -799,6 +803,8 @@ static void run_split_like(const mft_surface *s, size_t parts, size_t block, int
             runs[p].lens_m = like->lens_m;
             runs[p].max_load_N = like->max_load_N;
             runs[p].points = like->points;
+            runs[p].group_span = like->group_span;
+            runs[p].group_min = like->group_min;
         }
         assert_int_equal(pthread_create(&threads[p], NULL, run_part, &runs[p]), 0);
     }
@@ -1178,15 +1184,23 @@ static void clustered_case(double radius_min_m, double radius_max_m, size_t bloc
 /* Release groups (src/contact.c, visco_groups_make): just above a block's releases its
  * contacts sum, in narrow ranges of u = g + b ln R, like the block's cluster far above them. On
  * 5118 caps and 200 samples a group of the default span (a sample's spacing) would hold a few
- * dozen contacts, too few (none is made); with a span of 5 samples and 110 contacts at least
- * they stand for 711 samples (none of their proxies: a block's own cluster takes over first
- * here). The viscoelastic curve then matches the direct sums to 1e-12 of its size (measured:
- * 1e-14 to 1e-13) and differs from the curve without groups, the pull-off within 1e-12, the
- * hysteresis the same bits; and one thread gives the bits of two. */
+ * dozen contacts, too few (none is made); forced (a span of a few samples, 109–110 contacts at
+ * least) they stand for hundreds of samples, with blocks of 512 for stretches by their proxies
+ * too, with a span of 2 samples beside contacts left out of every group, and with one radius
+ * (its points in ln R coincide). The viscoelastic curve then matches the direct sums to 1e-12
+ * of its size (measured: 1e-14 to 1e-13) and differs from the curve without groups, the
+ * pull-off within 1e-12, the hysteresis the same bits; one thread gives the bits of two, and a
+ * cycle split in 2 and 3 parts the unsplit one's. */
 static mft_contact *grouped_cycle(const mft_surface *s, int direct, double span, size_t min,
-                                  mft_unloading_result *U) {
+                                  size_t block, int threads, mft_unloading_result *U) {
     mft_error err = {0};
-    const mft_contact_split split = {0, 1, 1024, NULL, NULL};
+    const mft_contact_split split = {0, 1, block, NULL, NULL};
+#ifdef _OPENMP
+    const int before = omp_get_max_threads();
+    omp_set_num_threads(threads);
+#else
+    (void)threads;
+#endif
     mft_contact *c = mft_contact_create_split(s, &PAPER, FLAT_LENS, 200, &split, &err);
     assert_non_null(c);
     mft__contact_sample_directly(c, direct);
@@ -1197,46 +1211,56 @@ static mft_contact *grouped_cycle(const mft_surface *s, int direct, double span,
     const double beta = mft_beta_from_velocity(&PAPER, VELOCITIES[1], V_FACTOR);
     assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, U, &err),
                      MFT_OK);
+#ifdef _OPENMP
+    omp_set_num_threads(before);
+#endif
     return c;
+}
+
+/* full: also against the curve without groups, and one thread against two */
+static void grouped_case(double radius_min_m, double radius_max_m, double span, size_t min,
+                         size_t block, int proxied, int full) {
+    mft_surface *s = flat_lens_random(radius_min_m, radius_max_m);
+    mft_unloading_result Ud, Ug, U0, U1;
+    mft_contact *direct = grouped_cycle(s, 1, span, min, block, 2, &Ud);
+    mft_contact *grouped = grouped_cycle(s, 0, span, min, block, 2, &Ug);
+    assert_true(mft__contact_visco_group_samples(direct) == 0);
+    assert_true(mft__contact_visco_group_samples(grouped) > 0);
+    assert_true(proxied ? mft__contact_visco_group_proxies(grouped) > 0 : 1);
+    int differs[2] = {0, 0};
+    assert_curves_close(mft_contact_unloading_curve(grouped), mft_contact_unloading_curve(direct),
+                        1e-12, &differs[0]);
+    assert_true(differs[0]);
+    support_assert_rel(Ug.pull_off_N, Ud.pull_off_N, 1e-12, "viscoelastic pull-off");
+    assert_true(Ug.hysteresis_J == Ud.hysteresis_J);
+    if (full) {
+        mft_contact *plain = grouped_cycle(s, 0, 1.0, 3 * 108, block, 2, &U0);
+        assert_true(mft__contact_visco_group_samples(plain) == 0);
+        assert_curves_close(mft_contact_unloading_curve(grouped),
+                            mft_contact_unloading_curve(plain), 1e-12, &differs[1]);
+        assert_true(differs[1]); /* the groups' sums, not the blocks' bits */
+        mft_contact *one = grouped_cycle(s, 0, span, min, block, 1, &U1);
+        assert_memory_equal(&U1, &Ug, sizeof U1);
+        const mft_curve a = mft_contact_unloading_curve(one),
+                        b = mft_contact_unloading_curve(grouped);
+        assert_int_equal(a.count, b.count);
+        assert_memory_equal(a.force_N, b.force_N, a.count * sizeof(double));
+        assert_memory_equal(a.area_m2, b.area_m2, a.count * sizeof(double));
+        assert_memory_equal(a.contact_line_m, b.contact_line_m, a.count * sizeof(double));
+        mft_contact_free(one);
+        mft_contact_free(plain);
+    }
+    mft_contact_free(direct);
+    mft_contact_free(grouped);
+    mft_surface_free(s);
 }
 
 static void test_release_groups_against_direct(void **state) {
     (void)state;
-    mft_surface *s = flat_lens_random(100e-6, 110e-6);
-    mft_unloading_result Ud, Ug, U0, U1;
-    mft_contact *direct = grouped_cycle(s, 1, 5.0, 110, &Ud);
-    mft_contact *grouped = grouped_cycle(s, 0, 5.0, 110, &Ug);
-    mft_contact *plain = grouped_cycle(s, 0, 1.0, 3 * 108, &U0);
-    assert_true(mft__contact_visco_group_samples(direct) == 0);
-    assert_true(mft__contact_visco_group_samples(plain) == 0);
-    const size_t samples = mft__contact_visco_group_samples(grouped);
-    assert_true(samples > 0);
-    int differs[2] = {0, 0};
-    assert_curves_close(mft_contact_unloading_curve(grouped), mft_contact_unloading_curve(direct),
-                        1e-12, &differs[0]);
-    assert_curves_close(mft_contact_unloading_curve(grouped), mft_contact_unloading_curve(plain),
-                        1e-12, &differs[1]);
-    assert_true(differs[0] && differs[1]); /* the groups' sums, not the others' bits */
-    support_assert_rel(Ug.pull_off_N, Ud.pull_off_N, 1e-12, "viscoelastic pull-off");
-    assert_true(Ug.hysteresis_J == Ud.hysteresis_J);
-#ifdef _OPENMP
-    const int threads = omp_get_max_threads();
-    omp_set_num_threads(1);
-    mft_contact *one = grouped_cycle(s, 0, 5.0, 110, &U1);
-    omp_set_num_threads(threads);
-    assert_memory_equal(&U1, &Ug, sizeof U1);
-    const mft_curve a = mft_contact_unloading_curve(one), b = mft_contact_unloading_curve(grouped);
-    assert_int_equal(a.count, b.count);
-    assert_memory_equal(a.force_N, b.force_N, a.count * sizeof(double));
-    assert_memory_equal(a.area_m2, b.area_m2, a.count * sizeof(double));
-    mft_contact_free(one);
-#else
-    (void)U1;
-#endif
-    mft_contact_free(direct);
-    mft_contact_free(grouped);
-    mft_contact_free(plain);
-    mft_surface_free(s);
+    grouped_case(100e-6, 110e-6, 5.0, 110, 1024, 0, 1);
+    grouped_case(100e-6, 110e-6, 5.0, 110, 512, 1, 0);
+    grouped_case(100e-6, 110e-6, 2.0, 109, 1024, 0, 0);
+    grouped_case(105e-6, 105e-6, 5.0, 110, 1024, 0, 0);
 }
 
 static void test_clustered_sums_against_direct(void **state) {
@@ -1293,6 +1317,23 @@ static void test_sort_keys_like_qsort(void **state) {
     free(b);
 }
 
+/* The cycle unsplit and in 2 and 3 parts (blocks of `block`, tabulated paths, as `like`'s): the
+ * parts' results the unsplit one's to the last bit; the unsplit run (its counts; its curves
+ * freed) into *whole. */
+static void assert_splits_agree(const mft_surface *s, size_t block, int streamed,
+                                const part_run *like, part_run *whole) {
+    part_run one[1], two[2], three[3];
+    run_split_like(s, 1, block, streamed, MFT_PATHS_TABULATED, like, one);
+    run_split_like(s, 2, block, streamed, MFT_PATHS_TABULATED, like, two);
+    run_split_like(s, 3, block, streamed, MFT_PATHS_TABULATED, like, three);
+    for (size_t p = 0; p < 2; ++p) assert_same_run(&two[p], &one[0]);
+    for (size_t p = 0; p < 3; ++p) assert_same_run(&three[p], &one[0]);
+    free_runs(one, 1);
+    free_runs(two, 2);
+    free_runs(three, 3);
+    *whole = one[0];
+}
+
 /* The pull-off searches' interpolated totals (near_totals) split too: on 5118 caps under a flat
  * lens, where the viscoelastic zoom takes a level with its far contacts interpolated, 2 and 3
  * parts (blocks of 256) get the unsplit result to the last bit, kept and streamed. */
@@ -1301,17 +1342,23 @@ static void test_split_pull_off_zoom(void **state) {
     mft_surface *s = flat_lens_random(100e-6, 110e-6);
     const part_run like = {.lens_m = FLAT_LENS, .max_load_N = 1.0, .points = 200};
     for (int streamed = 0; streamed < 2; ++streamed) {
-        part_run whole[1], two[2], three[3];
-        run_split_like(s, 1, 256, streamed, MFT_PATHS_TABULATED, &like, whole);
-        run_split_like(s, 2, 256, streamed, MFT_PATHS_TABULATED, &like, two);
-        run_split_like(s, 3, 256, streamed, MFT_PATHS_TABULATED, &like, three);
-        assert_true(whole[0].far_evaluations >= 33); /* a zoom level at least */
-        for (size_t p = 0; p < 2; ++p) assert_same_run(&two[p], &whole[0]);
-        for (size_t p = 0; p < 3; ++p) assert_same_run(&three[p], &whole[0]);
-        free_runs(whole, 1);
-        free_runs(two, 2);
-        free_runs(three, 3);
+        part_run whole;
+        assert_splits_agree(s, 256, streamed, &like, &whole);
+        assert_true(whole.far_evaluations >= 33); /* a zoom level at least */
     }
+    mft_surface_free(s);
+}
+
+/* Release groups split too: forced on the same caps (blocks of 512), 2 and 3 parts get the
+ * unsplit result to the last bit (tabulated paths, which are streamed). */
+static void test_split_release_groups(void **state) {
+    (void)state;
+    mft_surface *s = flat_lens_random(100e-6, 110e-6);
+    const part_run like = {.lens_m = FLAT_LENS, .max_load_N = 1.0, .points = 200,
+                           .group_span = 5.0, .group_min = 110};
+    part_run whole;
+    assert_splits_agree(s, 512, 1, &like, &whole);
+    assert_true(whole.group_samples > 0);
     mft_surface_free(s);
 }
 
@@ -1355,6 +1402,7 @@ int main(void) {
         cmocka_unit_test(test_release_groups_against_direct),
         cmocka_unit_test(test_sort_keys_like_qsort),
         cmocka_unit_test(test_split_pull_off_zoom),
+        cmocka_unit_test(test_split_release_groups),
         cmocka_unit_test(test_split_bad_arguments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
