@@ -1000,6 +1000,17 @@ static int cluster_worth(const mft_contact *c, enum branch b, size_t lo, size_t 
            (double)(hi - lo) * alone;
 }
 
+/* One contact's terms ℓ_j(e) ℓ_k(t) added to the weights w (W_jk at [j·CLUSTER_QR + k]) of the
+ * tensor interpolant on the Lobatto points e_pts (CLUSTER_QE) and t_pts (CLUSTER_QR). */
+static void add_weights(double *w, const double *e_pts, double e, const double *t_pts,
+                        double t) {
+    double le[CLUSTER_QE], lt[CLUSTER_QR];
+    mft__lobatto_basis(e_pts, CLUSTER_QE, e, le);
+    mft__lobatto_basis(t_pts, CLUSTER_QR, t, lt);
+    for (int j = 0; j < CLUSTER_QE; ++j)
+        for (int k = 0; k < CLUSTER_QR; ++k) w[j * CLUSTER_QR + k] += le[j] * lt[k];
+}
+
 /* Node `id` over keys[lo .. hi) and, below it, its subtree; its weights. */
 static void cluster_build(cluster_tree *ct, int id, size_t lo, size_t hi, const double *cos_e,
                           const double *t_pts, const double *radius_m) {
@@ -1010,14 +1021,12 @@ static void cluster_build(cluster_tree *ct, int id, size_t lo, size_t hi, const 
     nd->e_hi = ct->keys[hi - 1].value;
     lobatto_on(nd->e_lo, nd->e_hi, CLUSTER_QE, cos_e, nd->e);
     for (int v = 0; v < CLUSTER_V; ++v) nd->w[v] = 0.0;
-    double le[CLUSTER_QE], lt[CLUSTER_QR];
+    double le[CLUSTER_QE];
     if (hi - lo <= CLUSTER_LEAF) {
         nd->left = nd->right = -1;
         for (size_t p = lo; p < hi; ++p) {
-            mft__lobatto_basis(nd->e, CLUSTER_QE, ct->keys[p].value, le);
-            mft__lobatto_basis(t_pts, CLUSTER_QR, log(radius_m[ct->keys[p].index]), lt);
-            for (int j = 0; j < CLUSTER_QE; ++j)
-                for (int k = 0; k < CLUSTER_QR; ++k) nd->w[j * CLUSTER_QR + k] += le[j] * lt[k];
+            add_weights(nd->w, nd->e, ct->keys[p].value, t_pts,
+                        log(radius_m[ct->keys[p].index]));
         }
     } else {
         const size_t mid = lo + (hi - lo) / 2;
@@ -1279,13 +1288,8 @@ static int visco_cluster_prepare(const mft_contact *c, size_t lb, size_t lo, siz
         memcpy(vc->w, cached, sizeof vc->w);
     } else {
         for (int v = 0; v < CLUSTER_V; ++v) vc->w[v] = 0.0;
-        double le[CLUSTER_QE], lt[CLUSTER_QR];
-        for (size_t i = lo; i < hi; ++i) {
-            mft__lobatto_basis(g_pts, CLUSTER_QE, c->gap_m[i], le);
-            mft__lobatto_basis(t_pts, CLUSTER_QR, log(c->radius_m[i]), lt);
-            for (int j = 0; j < CLUSTER_QE; ++j)
-                for (int k = 0; k < CLUSTER_QR; ++k) vc->w[j * CLUSTER_QR + k] += le[j] * lt[k];
-        }
+        for (size_t i = lo; i < hi; ++i)
+            add_weights(vc->w, g_pts, c->gap_m[i], t_pts, log(c->radius_m[i]));
         memcpy(cached, vc->w, sizeof vc->w);
         range[0] = lo;
         range[1] = hi;
@@ -1343,14 +1347,10 @@ static int visco_group_prepare(const mft_contact *c, const visco_groups *vg, vis
     for (int v = 0; v < CLUSTER_V; ++v)
         vc->g_m[v] = u_pts[v / CLUSTER_QR] - b * t_pts[v % CLUSTER_QR];
     for (int v = 0; v < CLUSTER_V; ++v) vc->w[v] = 0.0;
-    double le[CLUSTER_QE], lt[CLUSTER_QR];
     for (size_t p = 0; p < n; ++p) {
         const size_t i = vc->members[p];
         const double t = vg->t[i - lo];
-        mft__lobatto_basis(u_pts, CLUSTER_QE, c->gap_m[i] + b * t, le);
-        mft__lobatto_basis(t_pts, CLUSTER_QR, t, lt);
-        for (int j = 0; j < CLUSTER_QE; ++j)
-            for (int k = 0; k < CLUSTER_QR; ++k) vc->w[j * CLUSTER_QR + k] += le[j] * lt[k];
+        add_weights(vc->w, u_pts, c->gap_m[i] + b * t, t_pts, t);
     }
     vc->width_m = u_hi - u_lo;
     return visco_cluster_paths(c, vg->thread, R, vc);
