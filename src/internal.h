@@ -110,6 +110,8 @@ typedef struct {
     int septic;                 /* both have a third derivative: c holds the septic's terms */
     double c[8];
     double inv_h, inv_dy; /* 1/(the interval's width in its variable), 1/(its rise in the other) */
+    double guess[4];      /* a septic phase A interval: its inverse's slopes and curvatures at
+                           * its ends, for Newton's first guess (src/muller.c, cursor_move) */
 } mft__path_cursor;
 double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
                                mft__path_cursor *cursor);

@@ -339,8 +339,10 @@ static double septic_at(const double c[8], double s) {
 }
 
 static double septic_slope_at(const double c[8], double s) {
-    return c[1] + s * (2.0 * c[2] + s * (3.0 * c[3] + s * (4.0 * c[4] + s * (5.0 * c[5] +
-                                                            s * (6.0 * c[6] + s * 7.0 * c[7])))));
+    const double s2 = s * s, s4 = s2 * s2;
+    const double p12 = c[1] + s * (2.0 * c[2]), p34 = 3.0 * c[3] + s * (4.0 * c[4]);
+    const double p56 = 5.0 * c[5] + s * (6.0 * c[6]);
+    return (p12 + s2 * p34) + s4 * (p56 + s2 * (7.0 * c[7]));
 }
 
 static double hermite7(double x0, double x1, double y0, double d1, double d2, double d3,
@@ -351,10 +353,9 @@ static double hermite7(double x0, double x1, double y0, double d1, double d2, do
     return septic_at(c, (x - x0) / h);
 }
 
-/* Quintic Hermite interpolant on [x0, x1] from values, first and second derivatives. */
-static double hermite5(double x0, double x1, double y0, double dy0, double ddy0, double y1,
-                       double dy1, double ddy1, double x) {
-    const double h = x1 - x0, s = (x - x0) / h;
+/* Quintic Hermite interpolant on [0, 1] at s from values, first and second derivatives. */
+static double hermite5_unit(double y0, double dy0, double ddy0, double y1, double dy1,
+                            double ddy1, double s) {
     const double s2 = s * s, s3 = s2 * s, s4 = s3 * s, s5 = s4 * s;
     const double h0 = 1.0 - 10.0 * s3 + 15.0 * s4 - 6.0 * s5;
     const double h1 = s - 6.0 * s3 + 8.0 * s4 - 3.0 * s5;
@@ -362,8 +363,14 @@ static double hermite5(double x0, double x1, double y0, double dy0, double ddy0,
     const double h3 = 10.0 * s3 - 15.0 * s4 + 6.0 * s5;
     const double h4 = -4.0 * s3 + 7.0 * s4 - 3.0 * s5;
     const double h5 = 0.5 * (s3 - 2.0 * s4 + s5);
-    return y0 * h0 + h * dy0 * h1 + h * h * ddy0 * h2 + y1 * h3 + h * dy1 * h4 +
-           h * h * ddy1 * h5;
+    return y0 * h0 + dy0 * h1 + ddy0 * h2 + y1 * h3 + dy1 * h4 + ddy1 * h5;
+}
+
+/* The same on [x0, x1]. */
+static double hermite5(double x0, double x1, double y0, double dy0, double ddy0, double y1,
+                       double dy1, double ddy1, double x) {
+    const double h = x1 - x0;
+    return hermite5_unit(y0, h * dy0, h * h * ddy0, y1, h * dy1, h * h * ddy1, (x - x0) / h);
 }
 
 /* Its derivative d/dx. */
@@ -965,9 +972,21 @@ static void cursor_move(const mft__path_view *path, size_t k, mft__path_cursor *
     if (c->septic && ph == PHASE_D)
         hermite7_coefficients(path->d[k + 1] - path->d[k], path->a[k], c->y1[0], c->y2[0],
                               c->y3[0], path->a[k + 1], c->y1[1], c->y2[1], c->y3[1], c->c);
-    else if (c->septic)
-        hermite7_coefficients(path->a[k] - path->a[k + 1], path->d[k + 1], c->y1[1], c->y2[1],
-                              c->y3[1], path->d[k], c->y1[0], c->y2[0], c->y3[0], c->c);
+    else if (c->septic) {
+        const double h = path->a[k] - path->a[k + 1], rise = path->d[k] - path->d[k + 1];
+        hermite7_coefficients(h, path->d[k + 1], c->y1[1], c->y2[1], c->y3[1], path->d[k],
+                              c->y1[0], c->y2[0], c->y3[0], c->c);
+        /* the inverse s(t) of t(s) = (δ̄(s) − δ̄[k+1])/rise, from 0 to 1: its slope 1/t' and
+         * curvature −t''/t'³ at both ends, for the quintic through them (Newton's guess) */
+        const double m0 = rise / c->c[1], m1 = rise / (h * c->y1[0]);
+        const double k0 = -2.0 * c->c[2] / rise * m0 * m0 * m0;
+        const double k1 = -h * h * c->y2[0] / rise * m1 * m1 * m1;
+        const int usable = m0 > 0.0 && m1 > 0.0 && isfinite(m0 + m1 + k0 + k1);
+        c->guess[0] = usable ? m0 : 1.0; /* else the straight line */
+        c->guess[1] = usable ? k0 : 0.0;
+        c->guess[2] = usable ? m1 : 1.0;
+        c->guess[3] = usable ? k1 : 0.0;
+    }
     c->k = k;
     c->valid = 1;
 }
@@ -987,13 +1006,16 @@ double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
                         y1[1], y2[1], delta_bar);
     }
     /* phase A interval: δ̄(ā) is the interpolant, increasing in ā on [a[k+1], a[k]]; invert it
-     * by Newton from the linear guess, safeguarded by bisection on the bracket (a septic in
-     * s = (ā − a[k+1])/h itself, a quintic in ā) */
+     * by Newton, safeguarded by bisection on the bracket: a septic in s = (ā − a[k+1])/h itself
+     * from the quintic Hermite interpolant of its inverse (cursor_move: two or three
+     * evaluations where the straight line took four), a quintic in ā from the linear guess */
     const double x0 = path->a[k + 1], x1 = path->a[k];
     const double y0 = path->d[k + 1], y1v = path->d[k], h = x1 - x0;
     const double f_tol = 1e-15 * (1.0 + fabs(delta_bar));
     if (cursor->septic) {
-        double s_lo = 0.0, s_hi = 1.0, s = (delta_bar - y0) * cursor->inv_dy;
+        const double *g = cursor->guess, t = (delta_bar - y0) * cursor->inv_dy;
+        double s_lo = 0.0, s_hi = 1.0, s = hermite5_unit(0.0, g[0], g[1], 1.0, g[2], g[3], t);
+        if (!(s > 0.0 && s < 1.0)) s = t;
         for (int it = 0; it < 60; ++it) {
             const double f = septic_at(cursor->c, s) - delta_bar;
             if (fabs(f) <= f_tol) break;

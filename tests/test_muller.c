@@ -359,6 +359,64 @@ static void test_dense_output_against_tight_solve(void **state) {
     mft_muller_path_free(r);
 }
 
+/* Near detachment (phase A) the dense output is δ̄(ā), and ā at a given δ̄ is its inverse, by
+ * Newton from a guess (src/muller.c). Against an independent inversion, bisection of the same
+ * interpolant δ̄(ā) (mft__path_view_delta_bar_at_a) over the interval's nodes to adjacent
+ * doubles: the same ā to 1e-13 of the interval's width plus rounding, at seven points of every
+ * phase A interval (their inner 90 %, where the inverse is well conditioned), for four n, three
+ * rates and two starts, each point with a fresh cursor and on a walk down the path. */
+static void test_phase_a_inversion(void **state) {
+    mft_muller_path *p = *state;
+    const double ns[] = {0.1, 0.25, 0.5, 1.0}, Ks[] = {0.12, 1.2, 10.0}, Fs[] = {0.5, 5.0};
+    size_t checked = 0;
+    for (size_t i = 0; i < 4; ++i)
+        for (size_t j = 0; j < 3; ++j)
+            for (size_t f = 0; f < 2; ++f) {
+                double a, d;
+                start_at_load(Fs[f], &a, &d);
+                assert_int_equal(mft_muller_path_solve(p, ns[i], Ks[j], a, d, 0.0), MFT_OK);
+                mft__path_view v;
+                mft__muller_path_view(p, &v);
+                mft__path_cursor walk = {0};
+                for (size_t k = v.switch_index; k + 1 < v.count; ++k)
+                    for (int q = 0; q < 7; ++q) {
+                        const double x = v.d[k] + (0.05 + 0.15 * q) * (v.d[k + 1] - v.d[k]);
+                        mft__path_cursor fresh = {0}, c = {0};
+                        const double got = mft__path_view_a_bar_at(&v, x, &fresh);
+                        assert_true(mft__path_view_a_bar_at(&v, x, &walk) == got);
+                        double lo = v.a[k + 1], hi = v.a[k];
+                        for (int it = 0; it < 200; ++it) {
+                            const double mid = 0.5 * (lo + hi);
+                            if (mid == lo || mid == hi) break;
+                            if (mft__path_view_delta_bar_at_a(&v, mid, &c) < x)
+                                lo = mid;
+                            else
+                                hi = mid;
+                        }
+                        const double want = 0.5 * (lo + hi), w = v.a[k] - v.a[k + 1];
+                        /* Newton stops at a residual of 1e-15 (1 + |δ̄|) */
+                        const double res = fabs(mft__path_view_delta_bar_at_a(&v, got, &c) - x);
+                        if (!(got >= v.a[k + 1] && got <= v.a[k] &&
+                              res <= 4e-15 * (1.0 + fabs(x))))
+                            fail_msg("n=%g K=%g F=%g interval %zu: a = %.17g, residual %.2g",
+                                     ns[i], Ks[j], Fs[f], k, got, res);
+                        /* where the interval's rise is above rounding, the same ā to that
+                         * residual over the slope (a secant over 1e-4 of the interval) */
+                        if (v.d[k] - v.d[k + 1] < 1e-10 * (1.0 + fabs(x))) continue;
+                        const double e = 1e-4 * w,
+                                     slope = (mft__path_view_delta_bar_at_a(&v, want + e, &c) -
+                                              mft__path_view_delta_bar_at_a(&v, want - e, &c)) /
+                                             (2.0 * e);
+                        const double allowed = 4e-15 * (1.0 + fabs(x)) / slope + 1e-13 * w;
+                        if (!(slope > 0.0 && fabs(got - want) <= allowed))
+                            fail_msg("n=%g K=%g F=%g interval %zu: a = %.17g, bisection %.17g, "
+                                     "allowed %.2g", ns[i], Ks[j], Fs[f], k, got, want, allowed);
+                        ++checked;
+                    }
+            }
+    assert_true(checked > 1000);
+}
+
 /* A solve stopped at δ̄_stop has the full solve's first nodes, bit for bit, down to the first
  * one below δ̄_stop; a view of a stretch of them (base k0) answers as the whole path there. */
 static void test_partial_solve_is_a_prefix(void **state) {
@@ -451,6 +509,7 @@ int main(void) {
         cmocka_unit_test_setup_teardown(test_compact_view_is_the_path, setup, teardown),
         cmocka_unit_test_setup_teardown(test_node_third_derivatives, setup, teardown),
         cmocka_unit_test_setup_teardown(test_dense_output_against_tight_solve, setup, teardown),
+        cmocka_unit_test_setup_teardown(test_phase_a_inversion, setup, teardown),
         cmocka_unit_test_setup_teardown(test_partial_solve_is_a_prefix, setup, teardown),
         cmocka_unit_test_setup_teardown(test_bad_arguments, setup, teardown),
         cmocka_unit_test(test_beta_from_velocity),
