@@ -411,6 +411,21 @@ static void cell_add(placed_cap *placed, grid_cell *cells, fast_cell *fast, size
     if (slot == 2) fc->more = k; /* the list's second (the cell's) is visited twice: harmless */
 }
 
+/* Asks for grid cell c of both grids, to be written (cell_add) CELL_ADD_PREFETCH caps ahead: a
+ * batch's caps enter the grids in order while the other thread waits, and each cell is a miss
+ * at 10^6 caps (the placement ~9 % faster). */
+#define CELL_ADD_PREFETCH 16
+static void cell_prefetch(const grid_cell *cells, const fast_cell *fast, size_t c) {
+#if defined(__GNUC__)
+    __builtin_prefetch(&cells[c], 1);
+    __builtin_prefetch(&fast[c], 1);
+#else
+    (void)cells;
+    (void)fast;
+    (void)c;
+#endif
+}
+
 /* A candidate position drawn ahead of its placement, its cell, and its clearance: the largest
  * base radius it would take among the caps placed before the batch before its own, min
  * (d − b_q) over them (+∞ if none is near; any value below b_min once it is below, since no
@@ -711,8 +726,11 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
         rsa_candidate *cur_batch = batch + (B & 1) * RSA_BATCH;
         rsa_candidate *next_batch = batch + ((B + 1) & 1) * RSA_BATCH;
         batch_cells *prev = &bc[(B + 1) & 1], *cur = &bc[B & 1];
-        for (size_t q = prev->first_cap; q < k; ++q)
+        for (size_t q = prev->first_cap; q < k; ++q) {
+            if (q + CELL_ADD_PREFETCH < k)
+                cell_prefetch(cells, fast, prev->cap_cell[q + CELL_ADD_PREFETCH - prev->first_cap]);
             cell_add(placed, cells, fast, g, half, cell, prev->cap_cell[q - prev->first_cap], q);
+        }
         batch_cells_clear(cur, k);
         claimed = 0;
         drawn = 0;
