@@ -344,17 +344,9 @@ typedef struct {
     size_t next;
 } placed_cap;
 
-/* A grid cell: the first cap placed in it, inline (most cells hold one cap at most, so the test
- * of a candidate reads three rows of three cells, contiguous, and rarely a cap elsewhere: a
- * 10^6-cap pattern does not fit in the caches, and a list through the caps cost a dependent
- * miss a cap), then the list of the others from `more` through placed_cap.next. An empty cell
- * has base_m < 0. */
-typedef struct {
-    double x_m, y_m, base_m;
-    size_t more;
-} grid_cell;
-
-static int cell_empty(const grid_cell *gc) { return !(gc->base_m >= 0.0); }
+/* The exact grid is each cell's list of caps through placed_cap.next, the last placed first:
+ * heads[c], CELL_EMPTY for none. Only the rare near ties (rsa_clear) read it: the clearances
+ * read the grid of fast cells below. */
 
 /* Cap p overlaps the base of radius b at (x, y). */
 static int overlaps(const placed_cap *p, double x, double y, double b) {
@@ -362,29 +354,25 @@ static int overlaps(const placed_cap *p, double x, double y, double b) {
     return dx * dx + dy * dy < reach * reach;
 }
 
-/* No cap of grid cell gc overlaps the base of radius b at (x, y). */
-static int is_clear(const placed_cap *placed, const grid_cell *gc, double x, double y,
-                    double b) {
-    if (cell_empty(gc)) return 1;
-    const placed_cap first = {gc->x_m, gc->y_m, gc->base_m, CELL_EMPTY};
-    if (overlaps(&first, x, y, b)) return 0;
-    for (size_t q = gc->more; q != CELL_EMPTY; q = placed[q].next)
+/* No cap of the list from `head` overlaps the base of radius b at (x, y). */
+static int is_clear(const placed_cap *placed, size_t head, double x, double y, double b) {
+    for (size_t q = head; q != CELL_EMPTY; q = placed[q].next)
         if (overlaps(&placed[q], x, y, b)) return 0;
     return 1;
 }
 
-/* The grid again for the clearances (rsa_clearance), in the same 32 bytes a cell: its first
- * two caps inline, in single precision (centre from the cell's corner, base), and from its
- * third on the list of grid_cell.more. At 2e7 caps per m² a cell holds 0.7 caps on average and
- * often two: with one inline, the second was a dependent miss into placed[] (half the
- * clearances' time at 10^6 caps). The clearances then err by at most CLEARANCE_ERROR cells
+/* The grid again for the clearances (rsa_clearance), in 32 bytes a cell: its first two caps
+ * inline, in single precision (centre from the cell's corner, base), and from its third on its
+ * list (which visits the first two again: harmless, and rare). At 2e7 caps per m² a cell holds
+ * 0.7 caps on average and often two: with one inline, the second was a dependent miss into
+ * placed[] (half the clearances' time at 10^6 caps). The clearances then err by at most CLEARANCE_ERROR cells
  * (offsets and bases rounded to float: half an ulp of the cell and of the base, √2 for the
  * distance; a base is at most half a cell, cells being >= 2 b_max, except in a grid of one
  * cell, where a base larger than √2 cells makes every clearance so negative that no decision
  * is near a tie), which the placement adds to its margin: the decisions stay exact. */
 typedef struct {
     float dx_m[2], dy_m[2], base_m[2]; /* base_m < 0: the slot is empty */
-    size_t more;                       /* from the third cap: grid_cell.more, or CELL_EMPTY */
+    size_t more;                       /* its list from the third cap, or CELL_EMPTY */
 } fast_cell;
 #define CLEARANCE_ERROR (4.0 * 0x1p-24)
 
@@ -392,35 +380,30 @@ typedef struct {
 static double cell_corner(size_t i, double half, double cell) { return -half + (double)i * cell; }
 
 /* Cap k (already in placed) into grid cell c of both grids. */
-static void cell_add(placed_cap *placed, grid_cell *cells, fast_cell *fast, size_t g,
-                     double half, double cell, size_t c, size_t k) {
-    grid_cell *gc = &cells[c];
+static void cell_add(placed_cap *placed, size_t *heads, fast_cell *fast, size_t g, double half,
+                     double cell, size_t c, size_t k) {
     fast_cell *fc = &fast[c];
-    const int slot = cell_empty(gc) ? 0 : fc->base_m[1] < 0.0f ? 1 : 2;
+    const int slot = heads[c] == CELL_EMPTY ? 0 : fc->base_m[1] < 0.0f ? 1 : 2;
     if (slot < 2) {
         fc->dx_m[slot] = (float)(placed[k].x_m - cell_corner(c % g, half, cell));
         fc->dy_m[slot] = (float)(placed[k].y_m - cell_corner(c / g, half, cell));
         fc->base_m[slot] = (float)placed[k].base_m;
     }
-    if (slot == 0) {
-        *gc = (grid_cell){placed[k].x_m, placed[k].y_m, placed[k].base_m, CELL_EMPTY};
-        return;
-    }
-    placed[k].next = gc->more;
-    gc->more = k;
-    if (slot == 2) fc->more = k; /* the list's second (the cell's) is visited twice: harmless */
+    placed[k].next = heads[c];
+    heads[c] = k;
+    if (slot == 2) fc->more = k;
 }
 
 /* Asks for grid cell c of both grids, to be written (cell_add) CELL_ADD_PREFETCH caps ahead: a
  * batch's caps enter the grids in order while the other thread waits, and each cell is a miss
  * at 10^6 caps (the placement ~9 % faster). */
 #define CELL_ADD_PREFETCH 16
-static void cell_prefetch(const grid_cell *cells, const fast_cell *fast, size_t c) {
+static void cell_prefetch(const size_t *heads, const fast_cell *fast, size_t c) {
 #if defined(__GNUC__)
-    __builtin_prefetch(&cells[c], 1);
+    __builtin_prefetch(&heads[c], 1);
     __builtin_prefetch(&fast[c], 1);
 #else
-    (void)cells;
+    (void)heads;
     (void)fast;
     (void)c;
 #endif
@@ -557,7 +540,7 @@ static void rsa_prefetch(const fast_cell *cells, size_t g, const rsa_candidate *
  * batch B − 1 are now in the grid and in prev, those of batch B in cur. A base below the
  * clearance by more than the margin meets none of the first: prev and cur are tested; one
  * above it by as much meets one; one in between is tested exactly against the grid and cur. */
-static int rsa_clear(const placed_cap *placed, const grid_cell *cells, size_t g,
+static int rsa_clear(const placed_cap *placed, const size_t *heads, size_t g,
                      const batch_cells *prev, const batch_cells *cur, const rsa_candidate *cd,
                      double b, double margin) {
     if (b >= cd->clearance_m + margin) return 0;
@@ -567,7 +550,7 @@ static int rsa_clear(const placed_cap *placed, const grid_cell *cells, size_t g,
     for (size_t jy = y0; jy <= y1; ++jy)
         for (size_t ix = x0; ix <= x1; ++ix) {
             const size_t c = jy * g + ix;
-            if (tie ? !is_clear(placed, &cells[c], cd->x_m, cd->y_m, b)
+            if (tie ? !is_clear(placed, heads[c], cd->x_m, cd->y_m, b)
                     : !batch_clear(prev, placed, c, cd->x_m, cd->y_m, b))
                 return 0;
             if (!batch_clear(cur, placed, c, cd->x_m, cd->y_m, b)) return 0;
@@ -652,7 +635,7 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     placed_cap *placed = mft__alloc_large(n * sizeof *placed);
     rsa_candidate *batch = malloc(2 * RSA_BATCH * sizeof *batch); /* two batches */
     batch_cells *bc = malloc(2 * sizeof *bc);                    /* their placed caps */
-    grid_cell *cells = NULL;
+    size_t *heads = NULL;
     fast_cell *fast = NULL;
     if (surf == NULL || base == NULL || placed == NULL || batch == NULL || bc == NULL) goto nomem;
     for (int t = 0; t < 2; ++t) {
@@ -696,16 +679,16 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     if (g_real < 1.0) g_real = 1.0;
     const size_t g = (size_t)g_real;
     const double cell = side / g_real;
-    /* aligned to cache lines: a row of three cells then spans two */
-    cells = mft__alloc_large(g * g * sizeof *cells);
+    /* aligned to cache lines: a row of three fast cells then spans two */
+    heads = mft__alloc_large(g * g * sizeof *heads);
     fast = mft__alloc_large(g * g * sizeof *fast);
-    if (cells == NULL || fast == NULL) goto nomem;
-    /* in parallel: the first touch of the grids' pages (94 MB at 10^6 caps) is the kernel's
+    if (heads == NULL || fast == NULL) goto nomem;
+    /* in parallel: the first touch of the grids' pages (59 MB at 10^6 caps) is the kernel's
      * zeroing them, on the thread that touches them */
     const int parallel = n >= RSA_PARALLEL_CAPS;
 #pragma omp parallel for schedule(static) if (parallel)
     for (size_t c = 0; c < g * g; ++c) {
-        cells[c] = (grid_cell){0.0, 0.0, -1.0, CELL_EMPTY};
+        heads[c] = CELL_EMPTY;
         fast[c] = (fast_cell){{0.0f, 0.0f}, {0.0f, 0.0f}, {-1.0f, -1.0f}, CELL_EMPTY};
     }
 
@@ -728,8 +711,8 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
         batch_cells *prev = &bc[(B + 1) & 1], *cur = &bc[B & 1];
         for (size_t q = prev->first_cap; q < k; ++q) {
             if (q + CELL_ADD_PREFETCH < k)
-                cell_prefetch(cells, fast, prev->cap_cell[q + CELL_ADD_PREFETCH - prev->first_cap]);
-            cell_add(placed, cells, fast, g, half, cell, prev->cap_cell[q - prev->first_cap], q);
+                cell_prefetch(heads, fast, prev->cap_cell[q + CELL_ADD_PREFETCH - prev->first_cap]);
+            cell_add(placed, heads, fast, g, half, cell, prev->cap_cell[q - prev->first_cap], q);
         }
         batch_cells_clear(cur, k);
         claimed = 0;
@@ -752,7 +735,7 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
                     ++attempts;
                     const rsa_candidate *cd = &cur_batch[j];
                     const double b = base[k];
-                    if (!rsa_clear(placed, cells, g, prev, cur, cd, b, margin)) continue;
+                    if (!rsa_clear(placed, heads, g, prev, cur, cd, b, margin)) continue;
                     surf->x_m[k] = cd->x_m;
                     surf->y_m[k] = cd->y_m;
                     placed[k] = (placed_cap){cd->x_m, cd->y_m, b, CELL_EMPTY};
@@ -775,7 +758,7 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     }
     surf->count = n;
     free(fast);
-    free(cells);
+    free(heads);
     free(bc);
     free(batch);
     free(placed);
@@ -785,7 +768,7 @@ nomem:
     mft__error_set(err, MFT_ERR_NOMEM, "surface: out of memory for %zu random caps", n);
 fail:
     free(fast);
-    free(cells);
+    free(heads);
     free(bc);
     free(batch);
     free(placed);
