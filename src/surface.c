@@ -361,37 +361,48 @@ static int is_clear(const placed_cap *placed, size_t head, double x, double y, d
     return 1;
 }
 
-/* The grid again for the clearances (rsa_clearance), in 32 bytes a cell: its first two caps
- * inline, in single precision (centre from the cell's corner, base), and from its third on its
- * list (which visits the first two again: harmless, and rare). At 2e7 caps per m² a cell holds
- * 0.7 caps on average and often two: with one inline, the second was a dependent miss into
- * placed[] (half the clearances' time at 10^6 caps). The clearances then err by at most CLEARANCE_ERROR cells
- * (offsets and bases rounded to float: half an ulp of the cell and of the base, √2 for the
- * distance; a base is at most half a cell, cells being >= 2 b_max, except in a grid of one
- * cell, where a base larger than √2 cells makes every clearance so negative that no decision
- * is near a tie), which the placement adds to its margin: the decisions stay exact. */
+/* The grid again for the clearances (rsa_clearance), in 16 bytes a cell: its first two caps
+ * inline, in fixed point (the centre from the cell's corner in units of cell/FAST_UNITS, the
+ * base in units of b_max/FAST_UNITS), and from its third on its list (which visits the first
+ * two again: harmless, and rare). At 2e7 caps per m² a cell holds 0.7 caps on average and
+ * often two: with one inline, the second was a dependent miss into placed[] (half the
+ * clearances' time at 10^6 caps). A row of three cells is 48 bytes, one or two cache lines
+ * (the clearances wait on the lines they ask for: 16 bytes a cell put the placement ~7 % ahead
+ * of 32, single precision). The clearances then err by at most CLEARANCE_ERROR (cell + b_max):
+ * each offset is rounded by half a unit (√2 of it for the distance), the base by half its
+ * unit; the placement adds that to its margin, so the decisions stay exact. A cap's index
+ * fits in `more` since a pattern has at most SURFACE_MAX_COUNT < 2^32 caps. */
+#define FAST_UNITS 65534.0   /* 65535: an empty slot */
+#define FAST_EMPTY UINT16_MAX
+#define FAST_NONE UINT32_MAX /* no third cap */
 typedef struct {
-    float dx_m[2], dy_m[2], base_m[2]; /* base_m < 0: the slot is empty */
-    size_t more;                       /* its list from the third cap, or CELL_EMPTY */
+    uint16_t dx[2], dy[2], base[2]; /* base FAST_EMPTY: the slot is empty */
+    uint32_t more;                  /* its list from the third cap, or FAST_NONE */
 } fast_cell;
-#define CLEARANCE_ERROR (4.0 * 0x1p-24)
+#define CLEARANCE_ERROR (2.0 / FAST_UNITS)
 
 /* The corner of cell column or row i: where a fast_cell's offsets start. */
 static double cell_corner(size_t i, double half, double cell) { return -half + (double)i * cell; }
 
+/* v in [0, range] in units of range/FAST_UNITS, rounded (half up) and clamped. */
+static uint16_t fast_units(double v, double range) {
+    const double q = v / range * FAST_UNITS + 0.5;
+    return (uint16_t)(q > 0.0 ? q < FAST_UNITS ? q : FAST_UNITS : 0.0);
+}
+
 /* Cap k (already in placed) into grid cell c of both grids. */
 static void cell_add(placed_cap *placed, size_t *heads, fast_cell *fast, size_t g, double half,
-                     double cell, size_t c, size_t k) {
+                     double cell, double b_max, size_t c, size_t k) {
     fast_cell *fc = &fast[c];
-    const int slot = heads[c] == CELL_EMPTY ? 0 : fc->base_m[1] < 0.0f ? 1 : 2;
+    const int slot = heads[c] == CELL_EMPTY ? 0 : fc->base[1] == FAST_EMPTY ? 1 : 2;
     if (slot < 2) {
-        fc->dx_m[slot] = (float)(placed[k].x_m - cell_corner(c % g, half, cell));
-        fc->dy_m[slot] = (float)(placed[k].y_m - cell_corner(c / g, half, cell));
-        fc->base_m[slot] = (float)placed[k].base_m;
+        fc->dx[slot] = fast_units(placed[k].x_m - cell_corner(c % g, half, cell), cell);
+        fc->dy[slot] = fast_units(placed[k].y_m - cell_corner(c / g, half, cell), cell);
+        fc->base[slot] = fast_units(placed[k].base_m, b_max);
     }
     placed[k].next = heads[c];
     heads[c] = k;
-    if (slot == 2) fc->more = k;
+    if (slot == 2) fc->more = (uint32_t)k;
 }
 
 /* Asks for grid cell c of both grids, to be written (cell_add) CELL_ADD_PREFETCH caps ahead: a
@@ -493,7 +504,9 @@ static int tighten(double x, double y, double qx, double qy, double qb, double e
 }
 
 static double rsa_clearance(const placed_cap *placed, const fast_cell *cells, size_t g,
-                            double half, double cell, const rsa_candidate *cd, double enough_m) {
+                            double half, double cell, double b_max, const rsa_candidate *cd,
+                            double enough_m) {
+    const double unit = cell / FAST_UNITS, b_unit = b_max / FAST_UNITS;
     double clearance = INFINITY;
     size_t x0, x1, y0, y1;
     around(cd, g, &x0, &x1, &y0, &y1);
@@ -503,12 +516,13 @@ static double rsa_clearance(const placed_cap *placed, const fast_cell *cells, si
             for (size_t ix = x0; ix <= x1; ++ix) {
                 if ((ix == cd->cx && jy == cd->cy) != (pass == 0)) continue;
                 const fast_cell *fc = &cells[jy * g + ix];
-                if (!(fc->base_m[0] >= 0.0f)) continue;
+                if (fc->base[0] == FAST_EMPTY) continue;
                 const double ox = cell_corner(ix, half, cell), oy = cell_corner(jy, half, cell);
-                for (int q = 0; q < 2 && fc->base_m[q] >= 0.0f; ++q)
-                    if (tighten(cd->x_m, cd->y_m, ox + fc->dx_m[q], oy + fc->dy_m[q],
-                                fc->base_m[q], enough_m, &clearance))
+                for (int q = 0; q < 2 && fc->base[q] != FAST_EMPTY; ++q)
+                    if (tighten(cd->x_m, cd->y_m, ox + fc->dx[q] * unit, oy + fc->dy[q] * unit,
+                                fc->base[q] * b_unit, enough_m, &clearance))
                         return clearance; /* fits no cap */
+                if (fc->more == FAST_NONE) continue;
                 for (size_t q = fc->more; q != CELL_EMPTY; q = placed[q].next)
                     if (tighten(cd->x_m, cd->y_m, placed[q].x_m, placed[q].y_m,
                                 placed[q].base_m, enough_m, &clearance))
@@ -526,7 +540,7 @@ static void rsa_prefetch(const fast_cell *cells, size_t g, const rsa_candidate *
     around(cd, g, &x0, &x1, &y0, &y1);
     for (size_t jy = y0; jy <= y1; ++jy) {
         __builtin_prefetch(&cells[jy * g + x0]);
-        __builtin_prefetch(&cells[jy * g + x1].more);
+        __builtin_prefetch(&cells[jy * g + x1]);
     }
 #else
     (void)cells;
@@ -582,8 +596,8 @@ static void rsa_cell(rsa_candidate *cd, double half, double cell, size_t g) {
  * that has decided its batch starts on the candidates drawn while the other draws the rest),
  * prefetched RSA_PREFETCH ahead within a claim. */
 static void rsa_clearances(const placed_cap *placed, const fast_cell *cells, size_t g,
-                           double half, double cell, rsa_candidate *batch, double enough_m,
-                           size_t *claimed, const size_t *drawn) {
+                           double half, double cell, double b_max, rsa_candidate *batch,
+                           double enough_m, size_t *claimed, const size_t *drawn) {
     for (;;) {
         size_t j0;
 #pragma omp atomic capture
@@ -607,7 +621,7 @@ static void rsa_clearances(const placed_cap *placed, const fast_cell *cells, siz
                 rsa_prefetch(cells, g, &batch[j + RSA_PREFETCH]);
             }
             batch[j].clearance_m =
-                rsa_clearance(placed, cells, g, half, cell, &batch[j], enough_m);
+                rsa_clearance(placed, cells, g, half, cell, b_max, &batch[j], enough_m);
         }
     }
 }
@@ -679,17 +693,17 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     if (g_real < 1.0) g_real = 1.0;
     const size_t g = (size_t)g_real;
     const double cell = side / g_real;
-    /* aligned to cache lines: a row of three fast cells then spans two */
+    /* aligned to cache lines: a row of three fast cells then spans one or two */
     heads = mft__alloc_large(g * g * sizeof *heads);
     fast = mft__alloc_large(g * g * sizeof *fast);
     if (heads == NULL || fast == NULL) goto nomem;
-    /* in parallel: the first touch of the grids' pages (59 MB at 10^6 caps) is the kernel's
+    /* in parallel: the first touch of the grids' pages (36 MB at 10^6 caps) is the kernel's
      * zeroing them, on the thread that touches them */
     const int parallel = n >= RSA_PARALLEL_CAPS;
 #pragma omp parallel for schedule(static) if (parallel)
     for (size_t c = 0; c < g * g; ++c) {
         heads[c] = CELL_EMPTY;
-        fast[c] = (fast_cell){{0.0f, 0.0f}, {0.0f, 0.0f}, {-1.0f, -1.0f}, CELL_EMPTY};
+        fast[c] = (fast_cell){{0, 0}, {0, 0}, {FAST_EMPTY, FAST_EMPTY}, FAST_NONE};
     }
 
     /* step 2: positions, from candidates drawn RSA_BATCH at a time (rsa_clearance). While
@@ -697,12 +711,12 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
      * the grid, which holds the caps of the batches before B (batch B − 1's are added when B
      * starts; B's own wait in bc): the decisions' serial part overlaps the parallel one. */
     /* the clearances' rounding (fast_cell) widens the decisions' margin */
-    const double margin = tie_margin * b_max + CLEARANCE_ERROR * cell;
+    const double margin = tie_margin * b_max + CLEARANCE_ERROR * (cell + b_max);
     const double enough_m = b_min - margin;
     size_t claimed = 0, drawn = 0;
     rsa_draw(rng, side, batch, &drawn);
 #pragma omp parallel if (parallel)
-    rsa_clearances(placed, fast, g, half, cell, batch, enough_m, &claimed, &drawn);
+    rsa_clearances(placed, fast, g, half, cell, b_max, batch, enough_m, &claimed, &drawn);
     size_t k = 0;
     int attempts = 0, failed = 0;
     for (size_t B = 0; k < n; ++B) {
@@ -712,7 +726,8 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
         for (size_t q = prev->first_cap; q < k; ++q) {
             if (q + CELL_ADD_PREFETCH < k)
                 cell_prefetch(heads, fast, prev->cap_cell[q + CELL_ADD_PREFETCH - prev->first_cap]);
-            cell_add(placed, heads, fast, g, half, cell, prev->cap_cell[q - prev->first_cap], q);
+            cell_add(placed, heads, fast, g, half, cell, b_max,
+                     prev->cap_cell[q - prev->first_cap], q);
         }
         batch_cells_clear(cur, k);
         claimed = 0;
@@ -744,7 +759,8 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
                     attempts = 0;
                 }
             }
-            rsa_clearances(placed, fast, g, half, cell, next_batch, enough_m, &claimed, &drawn);
+            rsa_clearances(placed, fast, g, half, cell, b_max, next_batch, enough_m, &claimed,
+                           &drawn);
         }
         if (failed) {
             mft__error_set(err, MFT_ERR_RANGE,
