@@ -103,26 +103,49 @@ static uint64_t key_bits(double value) {
 /* An LSD radix sort of finite values (key_bits), stable, so that equal values keep their input
  * (index) order: compare_key's order. 8-bit digits below 2^16 keys (a cluster tree's block of
  * releases, sorted on every elastic sampling: qsort was a third of its tree's build), else
- * 16-bit ones (the gaps of a whole surface); digits that all keys share move nothing. */
+ * 16-bit ones (the gaps of a whole surface); digits that all keys share move nothing. From
+ * RADIX_PARALLEL keys on (outside a parallel region) the keys are cut into a chunk a thread,
+ * each counted and moved in parallel, its keys of a digit placed after those of the chunks
+ * before: the same stable order. */
+#define RADIX_PARALLEL ((size_t)1 << 18)
+static size_t chunk_start(size_t n, int t, int chunks) { return (size_t)t * n / (size_t)chunks; }
 static int radix_sort_keys(sort_key *keys, sort_key *tmp, size_t n) {
     const int radix = n < ((size_t)1 << 16) ? 8 : 16;
-    const size_t digits = (size_t)1 << radix;
+    const size_t digits = (size_t)1 << radix, mask = digits - 1;
+    int threads = 1;
+#ifdef _OPENMP
+    if (n >= RADIX_PARALLEL && !omp_in_parallel()) threads = omp_get_max_threads();
+#endif
     size_t small[256];
-    size_t *count = radix == 8 ? small : malloc(digits * sizeof *count);
+    size_t *count = radix == 8 && threads == 1 ? small
+                                                : malloc((size_t)threads * digits * sizeof *count);
     if (count == NULL) return 0;
     sort_key *from = keys, *to = tmp;
     for (int shift = 0; shift < 64; shift += radix) {
-        const uint64_t mask = digits - 1;
-        memset(count, 0, digits * sizeof *count);
-        for (size_t i = 0; i < n; ++i) ++count[(key_bits(from[i].value) >> shift) & mask];
-        if (count[(key_bits(from[0].value) >> shift) & mask] == n) continue; /* one digit */
-        size_t at = 0;
-        for (size_t d = 0; d <= mask; ++d) {
-            const size_t k = count[d];
-            count[d] = at;
-            at += k;
+#pragma omp parallel for schedule(static, 1) num_threads(threads) if (threads > 1)
+        for (int t = 0; t < threads; ++t) { /* chunk t */
+            size_t *ct = count + (size_t)t * digits;
+            memset(ct, 0, digits * sizeof *ct);
+            for (size_t i = chunk_start(n, t, threads); i < chunk_start(n, t + 1, threads); ++i)
+                ++ct[(key_bits(from[i].value) >> shift) & mask];
         }
-        for (size_t i = 0; i < n; ++i) to[count[(key_bits(from[i].value) >> shift) & mask]++] = from[i];
+        const size_t first = (key_bits(from[0].value) >> shift) & mask;
+        size_t shared = 0;
+        for (int t = 0; t < threads; ++t) shared += count[(size_t)t * digits + first];
+        if (shared == n) continue; /* one digit */
+        size_t at = 0;
+        for (size_t d = 0; d <= mask; ++d)
+            for (int t = 0; t < threads; ++t) {
+                const size_t k = count[(size_t)t * digits + d];
+                count[(size_t)t * digits + d] = at;
+                at += k;
+            }
+#pragma omp parallel for schedule(static, 1) num_threads(threads) if (threads > 1)
+        for (int t = 0; t < threads; ++t) {
+            size_t *ct = count + (size_t)t * digits;
+            for (size_t i = chunk_start(n, t, threads); i < chunk_start(n, t + 1, threads); ++i)
+                to[ct[(key_bits(from[i].value) >> shift) & mask]++] = from[i];
+        }
         sort_key *swap = from;
         from = to;
         to = swap;

@@ -1279,40 +1279,51 @@ static int by_value_then_index(const void *pa, const void *pb) {
 }
 
 /* The keys' sort (mft__sort_keys: a radix sort of the values' ordered bit patterns, 16-bit
- * digits for the gaps of a surface, 8-bit ones below 2^16 keys, as a cluster tree's releases)
- * gives qsort's order, ties in index order: many ties, zeros of both signs, subnormals, 1e300;
- * negative values (releases below the first gap), and an infinity (qsort itself). */
+ * digits for the gaps of a surface, 8-bit ones below 2^16 keys, as a cluster tree's releases;
+ * from 2^18 keys on in a chunk a thread) gives qsort's order, ties in index order: many ties,
+ * zeros of both signs, subnormals, 1e300; negative values (releases below the first gap), and
+ * an infinity (qsort itself); the chunked sort with 1, 2 and 3 threads. */
 static void test_sort_keys_like_qsort(void **state) {
     (void)state;
-    const size_t sizes[2] = {200000, 4096};
+    const size_t sizes[3] = {300000, 200000, 4096};
     mft__sort_key *a = malloc(sizes[0] * sizeof *a), *b = malloc(sizes[0] * sizeof *b);
     assert_non_null(a);
     assert_non_null(b);
-    for (int z = 0; z < 2; ++z)
-        for (int kind_of_set = 0; kind_of_set < 3; ++kind_of_set) {
-            const size_t n = sizes[z];
-            unsigned long r = 12345;
-            for (size_t i = 0; i < n; ++i) {
-                r = r * 6364136223846793005UL + 1442695040888963407UL;
-                const unsigned kind = (unsigned)(r >> 60);
-                const double u = (double)(r >> 11) * 0x1p-53;
-                double v = kind < 4    ? (double)((r >> 20) % 50) * 1e-6 /* ties */
-                           : kind < 5  ? ((r >> 8) & 1 ? -0.0 : 0.0)
-                           : kind < 6  ? u * 1e-310 /* subnormal */
-                           : kind < 7  ? u * 1e300
-                                       : u * 3e-5;
-                if (kind_of_set == 1 && (r >> 7) & 1) v = -v; /* half of them negative */
-                if (kind_of_set == 2 && i == n / 2) v = INFINITY;
-                a[i] = (mft__sort_key){v, i};
+#ifdef _OPENMP
+    const int threads = omp_get_max_threads();
+#endif
+    for (int z = 0; z < 3; ++z)
+        for (int kind_of_set = 0; kind_of_set < 3; ++kind_of_set)
+            for (int team = 1; team <= (z == 0 ? 3 : 1); ++team) {
+#ifdef _OPENMP
+                omp_set_num_threads(z == 0 ? team : threads);
+#endif
+                const size_t n = sizes[z];
+                unsigned long r = 12345;
+                for (size_t i = 0; i < n; ++i) {
+                    r = r * 6364136223846793005UL + 1442695040888963407UL;
+                    const unsigned kind = (unsigned)(r >> 60);
+                    const double u = (double)(r >> 11) * 0x1p-53;
+                    double v = kind < 4    ? (double)((r >> 20) % 50) * 1e-6 /* ties */
+                               : kind < 5  ? ((r >> 8) & 1 ? -0.0 : 0.0)
+                               : kind < 6  ? u * 1e-310 /* subnormal */
+                               : kind < 7  ? u * 1e300
+                                           : u * 3e-5;
+                    if (kind_of_set == 1 && (r >> 7) & 1) v = -v; /* half of them negative */
+                    if (kind_of_set == 2 && i == n / 2) v = INFINITY;
+                    a[i] = (mft__sort_key){v, i};
+                }
+                memcpy(b, a, n * sizeof *a);
+                mft__sort_keys(a, n);
+                qsort(b, n, sizeof *b, by_value_then_index);
+                for (size_t i = 0; i < n; ++i) {
+                    assert_true(a[i].value == b[i].value);
+                    assert_int_equal(a[i].index, b[i].index);
+                }
             }
-            memcpy(b, a, n * sizeof *a);
-            mft__sort_keys(a, n);
-            qsort(b, n, sizeof *b, by_value_then_index);
-            for (size_t i = 0; i < n; ++i) {
-                assert_true(a[i].value == b[i].value);
-                assert_int_equal(a[i].index, b[i].index);
-            }
-        }
+#ifdef _OPENMP
+    omp_set_num_threads(threads);
+#endif
     free(a);
     free(b);
 }
