@@ -104,10 +104,11 @@ static uint64_t key_bits(double value) {
  * (index) order: compare_key's order. 8-bit digits below 2^16 keys (a cluster tree's block of
  * releases, sorted on every elastic sampling: qsort was a third of its tree's build), else
  * 16-bit ones (the gaps of a whole surface); digits that all keys share move nothing. From
- * RADIX_PARALLEL keys on (outside a parallel region) the keys are cut into a chunk a thread,
- * each counted and moved in parallel, its keys of a digit placed after those of the chunks
- * before: the same stable order. */
+ * RADIX_PARALLEL keys on (outside a parallel region) the keys are cut into a chunk a thread
+ * (RADIX_CHUNKS_MAX at most), each counted and moved in parallel, its keys of a digit placed
+ * after those of the chunks before: the same stable order. */
 #define RADIX_PARALLEL ((size_t)1 << 18)
+#define RADIX_CHUNKS_MAX 8 /* each chunk's counts are 512 KiB */
 static size_t chunk_start(size_t n, int t, int chunks) { return (size_t)t * n / (size_t)chunks; }
 static int radix_sort_keys(sort_key *keys, sort_key *tmp, size_t n) {
     const int radix = n < ((size_t)1 << 16) ? 8 : 16;
@@ -115,6 +116,7 @@ static int radix_sort_keys(sort_key *keys, sort_key *tmp, size_t n) {
     int threads = 1;
 #ifdef _OPENMP
     if (n >= RADIX_PARALLEL && !omp_in_parallel()) threads = omp_get_max_threads();
+    if (threads > RADIX_CHUNKS_MAX) threads = RADIX_CHUNKS_MAX;
 #endif
     size_t small[256];
     size_t *count = radix == 8 && threads == 1 ? small
