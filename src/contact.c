@@ -106,10 +106,26 @@ static uint64_t key_bits(double value) {
  * 16-bit ones (the gaps of a whole surface); digits that all keys share move nothing. From
  * RADIX_PARALLEL keys on (outside a parallel region) the keys are cut into a chunk a thread
  * (RADIX_CHUNKS_MAX at most), each counted and moved in parallel, its keys of a digit placed
- * after those of the chunks before: the same stable order. */
+ * after those of the chunks before: the same stable order. Fewer keys are sorted with no
+ * OpenMP construct at all: even a team of one cost ~28 µs a sort (16 regions), a tenth of a
+ * 4096-key block's sort inside the blocks' parallel loops. */
 #define RADIX_PARALLEL ((size_t)1 << 18)
 #define RADIX_CHUNKS_MAX 8 /* each chunk's counts are 512 KiB */
 static size_t chunk_start(size_t n, int t, int chunks) { return (size_t)t * n / (size_t)chunks; }
+
+/* The counts of the digits at shift of keys [lo, hi) into ct (mask + 1 of them). */
+static void radix_count(const sort_key *from, size_t lo, size_t hi, int shift, size_t mask,
+                        size_t *ct) {
+    memset(ct, 0, (mask + 1) * sizeof *ct);
+    for (size_t i = lo; i < hi; ++i) ++ct[(key_bits(from[i].value) >> shift) & mask];
+}
+
+/* Keys [lo, hi) moved to the places ct gives their digits (advanced as it goes). */
+static void radix_move(const sort_key *from, sort_key *to, size_t lo, size_t hi, int shift,
+                       size_t mask, size_t *ct) {
+    for (size_t i = lo; i < hi; ++i) to[ct[(key_bits(from[i].value) >> shift) & mask]++] = from[i];
+}
+
 static int radix_sort_keys(sort_key *keys, sort_key *tmp, size_t n) {
     const int radix = n < ((size_t)1 << 16) ? 8 : 16;
     const size_t digits = (size_t)1 << radix, mask = digits - 1;
@@ -124,12 +140,13 @@ static int radix_sort_keys(sort_key *keys, sort_key *tmp, size_t n) {
     if (count == NULL) return 0;
     sort_key *from = keys, *to = tmp;
     for (int shift = 0; shift < 64; shift += radix) {
-#pragma omp parallel for schedule(static, 1) num_threads(threads) if (threads > 1)
-        for (int t = 0; t < threads; ++t) { /* chunk t */
-            size_t *ct = count + (size_t)t * digits;
-            memset(ct, 0, digits * sizeof *ct);
-            for (size_t i = chunk_start(n, t, threads); i < chunk_start(n, t + 1, threads); ++i)
-                ++ct[(key_bits(from[i].value) >> shift) & mask];
+        if (threads == 1) {
+            radix_count(from, 0, n, shift, mask, count);
+        } else {
+#pragma omp parallel for schedule(static, 1) num_threads(threads)
+            for (int t = 0; t < threads; ++t) /* chunk t */
+                radix_count(from, chunk_start(n, t, threads), chunk_start(n, t + 1, threads),
+                            shift, mask, count + (size_t)t * digits);
         }
         const size_t first = (key_bits(from[0].value) >> shift) & mask;
         size_t shared = 0;
@@ -142,11 +159,13 @@ static int radix_sort_keys(sort_key *keys, sort_key *tmp, size_t n) {
                 count[(size_t)t * digits + d] = at;
                 at += k;
             }
-#pragma omp parallel for schedule(static, 1) num_threads(threads) if (threads > 1)
-        for (int t = 0; t < threads; ++t) {
-            size_t *ct = count + (size_t)t * digits;
-            for (size_t i = chunk_start(n, t, threads); i < chunk_start(n, t + 1, threads); ++i)
-                to[ct[(key_bits(from[i].value) >> shift) & mask]++] = from[i];
+        if (threads == 1) {
+            radix_move(from, to, 0, n, shift, mask, count);
+        } else {
+#pragma omp parallel for schedule(static, 1) num_threads(threads)
+            for (int t = 0; t < threads; ++t)
+                radix_move(from, to, chunk_start(n, t, threads), chunk_start(n, t + 1, threads),
+                           shift, mask, count + (size_t)t * digits);
         }
         sort_key *swap = from;
         from = to;

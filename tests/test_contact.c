@@ -1282,7 +1282,8 @@ static int by_value_then_index(const void *pa, const void *pb) {
  * digits for the gaps of a surface, 8-bit ones below 2^16 keys, as a cluster tree's releases;
  * from 2^18 keys on in a chunk a thread) gives qsort's order, ties in index order: many ties,
  * zeros of both signs, subnormals, 1e300; negative values (releases below the first gap), and
- * an infinity (qsort itself); the chunked sort with 1, 2 and 3 threads. */
+ * an infinity (qsort itself); values that share all their 16-bit digits but one; the chunked
+ * sort with 1, 2 and 3 threads. */
 static void test_sort_keys_like_qsort(void **state) {
     (void)state;
     const size_t sizes[3] = {300000, 200000, 4096};
@@ -1293,7 +1294,7 @@ static void test_sort_keys_like_qsort(void **state) {
     const int threads = omp_get_max_threads();
 #endif
     for (int z = 0; z < 3; ++z)
-        for (int kind_of_set = 0; kind_of_set < 3; ++kind_of_set)
+        for (int kind_of_set = 0; kind_of_set < 4; ++kind_of_set)
             for (int team = 1; team <= (z == 0 ? 3 : 1); ++team) {
 #ifdef _OPENMP
                 omp_set_num_threads(z == 0 ? team : threads);
@@ -1311,6 +1312,8 @@ static void test_sort_keys_like_qsort(void **state) {
                                            : u * 3e-5;
                     if (kind_of_set == 1 && (r >> 7) & 1) v = -v; /* half of them negative */
                     if (kind_of_set == 2 && i == n / 2) v = INFINITY;
+                    /* 16-bit digits shared by every key but the second (the skipped passes) */
+                    if (kind_of_set == 3) v = 1.0 + (double)((r >> 20) & 0xffff) * 0x1p-36;
                     a[i] = (mft__sort_key){v, i};
                 }
                 memcpy(b, a, n * sizeof *a);
