@@ -112,6 +112,8 @@ typedef struct {
     double inv_h, inv_dy; /* 1/(the interval's width in its variable), 1/(its rise in the other) */
     double guess[4];      /* a septic phase A interval: its inverse's slopes and curvatures at
                            * its ends, for Newton's first guess (src/muller.c, cursor_move) */
+    size_t inversions, evaluations; /* phase A samples on septic intervals, and the septic
+                                     * evaluations their Newton iterations took (tests) */
 } mft__path_cursor;
 double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
                                mft__path_cursor *cursor);

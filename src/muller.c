@@ -1016,7 +1016,9 @@ double mft__path_view_a_bar_at(const mft__path_view *path, double delta_bar,
         const double *g = cursor->guess, t = (delta_bar - y0) * cursor->inv_dy;
         double s_lo = 0.0, s_hi = 1.0, s = hermite5_unit(0.0, g[0], g[1], 1.0, g[2], g[3], t);
         if (!(s > 0.0 && s < 1.0)) s = t;
+        ++cursor->inversions;
         for (int it = 0; it < 60; ++it) {
+            ++cursor->evaluations;
             const double f = septic_at(cursor->c, s) - delta_bar;
             if (fabs(f) <= f_tol) break;
             if (f < 0.0)

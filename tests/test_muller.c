@@ -364,11 +364,12 @@ static void test_dense_output_against_tight_solve(void **state) {
  * interpolant δ̄(ā) (mft__path_view_delta_bar_at_a) over the interval's nodes to adjacent
  * doubles: the same ā to 1e-13 of the interval's width plus rounding, at seven points of every
  * phase A interval (their inner 90 %, where the inverse is well conditioned), for four n, three
- * rates and two starts, each point with a fresh cursor and on a walk down the path. */
+ * rates and two starts, each point with a fresh cursor and on a walk down the path; and the
+ * walks' Newton iterations within a budget that only a good guess and slope meet. */
 static void test_phase_a_inversion(void **state) {
     mft_muller_path *p = *state;
     const double ns[] = {0.1, 0.25, 0.5, 1.0}, Ks[] = {0.12, 1.2, 10.0}, Fs[] = {0.5, 5.0};
-    size_t checked = 0;
+    size_t checked = 0, inversions = 0, evaluations = 0;
     for (size_t i = 0; i < 4; ++i)
         for (size_t j = 0; j < 3; ++j)
             for (size_t f = 0; f < 2; ++f) {
@@ -413,8 +414,17 @@ static void test_phase_a_inversion(void **state) {
                                      "allowed %.2g", ns[i], Ks[j], Fs[f], k, got, want, allowed);
                         ++checked;
                     }
+                inversions += walk.inversions;
+                evaluations += walk.evaluations;
             }
     assert_true(checked > 1000);
+    /* and the guess does its work: 3.30 septic evaluations an inversion on these walks (4.29
+     * from the straight line, 4.04 with the curvatures' sign flipped, 25 with the slope twice
+     * what it is; the bisection safeguard keeps those right but slow) */
+    const double each = (double)evaluations / (double)inversions;
+    printf("phase A: %zu inversions, %.3f septic evaluations each\n", inversions, each);
+    assert_true(inversions > 1000);
+    assert_true(each <= 3.6);
 }
 
 /* A solve stopped at δ̄_stop has the full solve's first nodes, bit for bit, down to the first
