@@ -539,6 +539,26 @@ static void test_random_is_sequential_addition(void **state) {
 #endif
 }
 
+/* The same at scale, where the oracle's O(N²) is out of reach: 2×10⁵ caps (the clearances' grid
+ * in fixed point, its rounding covered by the decisions' margin) give the same positions with
+ * the default tie margin and with one of 5 % of the largest base, under which every rounding
+ * of the grid is tested exactly. Without the grid's rounding in the margin (CLEARANCE_ERROR
+ * 0) the two differ. */
+static void test_random_margins_agree_at_scale(void **state) {
+    (void)state;
+    mft_surface_spec spec = paper_spec(MFT_SURFACE_RANDOM);
+    spec.side_m = sqrt(2e5 / spec.density_m2);
+    mft_error err;
+    mft_surface *plain = mft_surface_generate(&spec, LENS_RADIUS_M, 3, &err);
+    assert_non_null(plain);
+    mft_surface *wide = mft__surface_generate_margin(&spec, LENS_RADIUS_M, 3, 0.05, &err);
+    assert_non_null(wide);
+    assert_int_equal(mft_surface_count(plain), 200000);
+    assert_true(same_arrays(plain, wide));
+    mft_surface_free(plain);
+    mft_surface_free(wide);
+}
+
 static void test_random_unreachable(void **state) {
     (void)state;
     /* 9e5 caps of base >= ~60 um in 10 mm: far beyond the hexagonal limit, refused up front */
@@ -921,6 +941,7 @@ int main(void) {
         cmocka_unit_test(test_random_heights_truncated),
         cmocka_unit_test(test_random_reproducible),
         cmocka_unit_test(test_random_is_sequential_addition),
+        cmocka_unit_test(test_random_margins_agree_at_scale),
         cmocka_unit_test(test_random_unreachable),
         cmocka_unit_test(test_spec_validation),
         cmocka_unit_test(test_csv_round_trip),
