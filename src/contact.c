@@ -65,6 +65,10 @@ typedef struct {
     double *v[2];
 } node_store;
 
+static void node_store_free(node_store *st) {
+    for (int k = 0; k < 2; ++k) free(st->v[k]);
+}
+
 /* A block's contacts as a tree of clusters, for the clustered sums (sample_partials): one work
  * tree per thread, sized at create for a full block. */
 #define CLUSTER_QE 12 /* Chebyshev–Lobatto points in the event coordinate */
@@ -275,7 +279,7 @@ static int visco_groups_alloc(visco_groups *vg, size_t block) {
 
 static void visco_groups_release(visco_groups *vg) {
     for (int g = 0; vg->group != NULL && g < vg->capacity; ++g)
-        for (int k = 0; k < 2; ++k) free(vg->group[g].nodes.v[k]);
+        node_store_free(&vg->group[g].nodes);
     free(vg->group);
     free(vg->members);
     free(vg->keys);
@@ -389,8 +393,7 @@ void mft_contact_free(mft_contact *c) {
     free(c->scalars);
     for (int t = 0; c->solvers && t < c->threads; ++t) mft_muller_path_free(c->solvers[t]);
     mft__path_table_free(c->table);
-    for (int t = 0; c->stores && t < c->threads; ++t)
-        for (int k = 0; k < 2; ++k) free(c->stores[t].v[k]);
+    for (int t = 0; c->stores && t < c->threads; ++t) node_store_free(&c->stores[t]);
     free(c->solvers);
     free(c->stores);
     curve_release(&c->load_curve);
@@ -400,7 +403,7 @@ void mft_contact_free(mft_contact *c) {
     for (int t = 0; c->clusters && t < c->threads; ++t) cluster_tree_release(&c->clusters[t]);
     free(c->clusters);
     for (int t = 0; c->visco_clusters && t < c->threads; ++t)
-        for (int k = 0; k < 2; ++k) free(c->visco_clusters[t].nodes.v[k]);
+        node_store_free(&c->visco_clusters[t].nodes);
     free(c->visco_clusters);
     for (int t = 0; c->visco_groups && t < c->threads; ++t) visco_groups_release(&c->visco_groups[t]);
     free(c->visco_groups);
