@@ -290,8 +290,9 @@ mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *
     const size_t count = p->nu + p->nv + 3, sw = p->nu + 1;
     double *a, *d;
     if (!mft__muller_path_prepare(path, t->n, K, t->tol, count, &a, &d)) return MFT_ERR_NOMEM;
-    const double d_sw = field_at(t, p, 0, w), a_sw = field_at(t, p, 1, w);
-    const double d_detach = field_at(t, p, 2, w);
+    double head[FIELDS_BEFORE_GRID];
+    fields_at(t, p, 0, FIELDS_BEFORE_GRID, w, head);
+    const double d_sw = head[0], a_sw = head[1], d_detach = head[2];
     /* phase A's nodes: ā on the grid, δ̄ interpolated; the last, detachment */
     for (size_t m = 0; m < p->nv; ++m) a[sw + 1 + m] = p->v[m] * a_sw;
     a[count - 1] = 0.0;
@@ -323,11 +324,12 @@ mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *
         /* ... down to the first node below stop_bar: when phase D's grid has one (its δ̄ are
          * known before any field is made; a pull-off window's, nearly always), neither the
          * nodes after it nor phase A's are made */
-        for (size_t k = k0; k < sw; ++k)
-            if (d[k] < stop_bar) {
-                kept = k + 1;
-                break;
-            }
+        if (stop_bar > d[sw - 1]) /* (the grid's δ̄ do not increase: else none is below) */
+            for (size_t k = k0; k < sw; ++k)
+                if (d[k] < stop_bar) {
+                    kept = k + 1;
+                    break;
+                }
         const size_t from = k0 > 0 ? k0 : 1, upto = kept < sw ? kept : sw;
         if (upto > from) fields_at(t, p, FIELDS_BEFORE_GRID + from - 1, upto - from, w, a + from);
         /* near the start ā is flat to rounding (q ∝ g^(1/n), g from 0): interpolated, the
@@ -354,11 +356,12 @@ mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *
         if (count - 2 > sw && count - 2 >= k0 && !(*d_last > d_detach) &&
             d_detach - *d_last <= NODE_CHECK_FACTOR * t->tol * (1.0 + fabs(d_detach)))
             *d_last = nextafter(d_detach, INFINITY);
-        for (size_t k = sw > k0 ? sw : k0; k < count; ++k)
-            if (d[k] < stop_bar) {
-                kept = k + 1;
-                break;
-            }
+        if (stop_bar > -INFINITY)
+            for (size_t k = sw > k0 ? sw : k0; k < count; ++k)
+                if (d[k] < stop_bar) {
+                    kept = k + 1;
+                    break;
+                }
     }
     /* a path's nodes (those kept): δ̄ decreasing, ā not increasing (strictly in phase A) */
     for (size_t k = k0; k + 1 < kept; ++k)
@@ -368,7 +371,7 @@ mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *
     mft_muller_summary s = {a_bar_start, delta_bar_start, NAN, NAN, NAN, NAN, NAN, 0};
     if (!stopped) {
         s.delta_bar_detach = d_detach;
-        s.work_bar = field_at(t, p, 3, w);
+        s.work_bar = head[3];
     }
     mft__muller_path_finish(path, kept, sw, stopped, &s);
     *first = k0;
