@@ -674,6 +674,11 @@ static double jkr_a_bar(const mft_contact *c, double d_bar) {
 }
 
 /* Contact i's Muller law on the last viscoelastic unloading. */
+/* Contact i's δ̄ at Δ_max: its path's start, with ā_max. */
+static double start_bar(const mft_contact *c, size_t i) {
+    return (c->loading.delta_max_m - c->gap_m[i]) / c->delta0_m[i];
+}
+
 static mft__muller_law path_of_law(const mft_contact *c, size_t i) {
     return mft__muller_law_make(c->material.gent_schultz_n, c->muller_K[i], c->tol);
 }
@@ -896,7 +901,7 @@ static int proxy_plausible(const mft_contact *c, enum branch b, size_t i, double
     const double detach = (c->release_m[i] - c->gap_m[i]) / c->delta0_m[i];
     if (!outside_ellipse(detach, 0.0, centre, half, rho)) return 0;
     if (start_singular) {
-        const double start = (c->loading.delta_max_m - c->gap_m[i]) / c->delta0_m[i];
+        const double start = start_bar(c, i);
         if (!outside_ellipse(start, 0.0, centre, half, rho)) return 0;
     }
     return 1;
@@ -1228,8 +1233,8 @@ static void cluster_at(const mft_contact *c, enum branch b, const cluster_tree *
 
 /* Appends n nodes (a[k], d[k]) to st (grown as needed): their offset into *at, or 0 when out
  * of memory. */
-static int node_store_append(node_store *st, const double *a, const double *d, size_t n,
-                             size_t *at) {
+/* Room in st for n more nodes (grown as needed); 0 when out of memory. */
+static int node_store_reserve(node_store *st, size_t n) {
     if (st->count + n > st->capacity) {
         size_t cap = st->capacity ? st->capacity : 4096;
         while (cap < st->count + n) cap *= 2;
@@ -1240,6 +1245,12 @@ static int node_store_append(node_store *st, const double *a, const double *d, s
         }
         st->capacity = cap;
     }
+    return 1;
+}
+
+static int node_store_append(node_store *st, const double *a, const double *d, size_t n,
+                             size_t *at) {
+    if (!node_store_reserve(st, n)) return 0;
     memcpy(st->v[0] + st->count, a, n * sizeof(double));
     memcpy(st->v[1] + st->count, d, n * sizeof(double));
     *at = st->count;
@@ -2393,15 +2404,24 @@ mft_status mft_contact_probe(mft_contact *c, double load_N, mft_probe_result *ou
 
 /* Appends nodes [k0, count) of a solved path to a thread's compact store (amortised growth: the
  * buffers are kept across unloadings) as contact i's path. */
+/* Contact i's path, with its first node of phase A, as thread t's store holds it from offset
+ * on: n of its nodes from node k0. */
+static void stored_at(mft_contact *c, int t, size_t i, size_t offset, size_t n,
+                      size_t switch_index, size_t k0) {
+    c->path_offset[i] = offset;
+    c->path_store[i] = t;
+    c->path_count[i] = n;
+    c->path_switch[i] = switch_index;
+    c->path_base[i] = k0;
+}
+
 static int store_path(mft_contact *c, int t, size_t i, const mft_muller_path *path, size_t k0) {
     mft__path_view v;
     mft__muller_path_view(path, &v);
     const size_t n = v.count - k0;
-    if (!node_store_append(&c->stores[t], v.a + k0, v.d + k0, n, &c->path_offset[i])) return 0;
-    c->path_store[i] = t;
-    c->path_count[i] = n;
-    c->path_switch[i] = v.switch_index;
-    c->path_base[i] = k0;
+    size_t offset;
+    if (!node_store_append(&c->stores[t], v.a + k0, v.d + k0, n, &offset)) return 0;
+    stored_at(c, t, i, offset, n, v.switch_index, k0);
     return 1;
 }
 
@@ -2483,17 +2503,21 @@ static void path_round_fail(const mft_contact *c, path_round *pr, size_t i, mft_
  * its interpolated nodes were not a path, which no check has met), else integrated. Only its
  * nodes from *first on are made (a table's, from the last node at or above keep_bar, when that
  * is in phase A: mft__path_table_path_from). */
+/* Contact i's path integrated on thread t's solver to the first node below stop_bar. */
+static mft_status integrate_until(const mft_contact *c, int t, size_t i, double stop_bar) {
+    return mft__muller_path_solve_until(c->solvers[t], c->material.gent_schultz_n,
+                                        c->muller_K[i], c->a_max_bar[i], start_bar(c, i), c->tol,
+                                        stop_bar);
+}
+
 static mft_status solve_path_from(const mft_contact *c, int t, size_t i, double keep_bar,
                                   double stop_bar, size_t *first) {
-    const double K = c->muller_K[i];
-    const double d_bar = (c->loading.delta_max_m - c->gap_m[i]) / c->delta0_m[i];
-    if (c->table != NULL && mft__path_table_path_from(c->table, c->solvers[t], K,
-                                                      c->a_max_bar[i], d_bar, keep_bar,
-                                                      stop_bar, first) == MFT_OK)
+    if (c->table != NULL && mft__path_table_path_from(c->table, c->solvers[t], c->muller_K[i],
+                                                      c->a_max_bar[i], start_bar(c, i),
+                                                      keep_bar, stop_bar, first) == MFT_OK)
         return MFT_OK;
     *first = 0;
-    return mft__muller_path_solve_until(c->solvers[t], c->material.gent_schultz_n, K,
-                                        c->a_max_bar[i], d_bar, c->tol, stop_bar);
+    return integrate_until(c, t, i, stop_bar);
 }
 
 /* The whole path (from its start) to stop_bar. */
@@ -2512,7 +2536,7 @@ static mft_status prepare_table(mft_contact *c, mft_error *err) {
     if (c->paths_mode == MFT_PATHS_AUTO && c->active < MFT_CONTACT_TABLE_CONTACTS) return MFT_OK;
     double r_lo = INFINITY, r_hi = 0.0, d_lo = INFINITY, d_hi = -INFINITY;
     for (size_t i = 0; i < c->active; ++i) {
-        const double d_bar = (c->loading.delta_max_m - c->gap_m[i]) / c->delta0_m[i];
+        const double d_bar = start_bar(c, i);
         r_lo = fmin(r_lo, c->radius_m[i]);
         r_hi = fmax(r_hi, c->radius_m[i]);
         d_lo = fmin(d_lo, d_bar);
@@ -2536,12 +2560,34 @@ static mft_status prepare_table(mft_contact *c, mft_error *err) {
     return MFT_OK;
 }
 
-/* Release, work and steps of contact i from its solved path on thread t. */
-static void take_summary(mft_contact *c, int t, size_t i) {
-    const mft_muller_summary *s = mft_muller_path_summary(c->solvers[t]);
+/* Release, work and steps of contact i from its path's summary. */
+static void take_summary(mft_contact *c, size_t i, const mft_muller_summary *s) {
     c->release_m[i] = c->gap_m[i] + s->delta_bar_detach * c->delta0_m[i];
     c->path_work_bar[i] = s->work_bar;
     c->path_steps[i] = s->steps;
+}
+
+/* Contact i's whole path from the table, its nodes made in thread t's store itself rather
+ * than copied there from the solver (the copy was ~3 % of a 10^6-cap viscoelastic unloading),
+ * and its summary: MFT_OK, MFT_ERR_NOMEM, or MFT_ERR_RANGE or MFT_ERR_NUMERIC where
+ * solve_path would integrate it. */
+static mft_status table_path_to_store(mft_contact *c, int t, size_t i) {
+    const double d_bar = start_bar(c, i);
+    mft__path_spot spot;
+    const size_t n =
+        mft__path_table_locate(c->table, c->muller_K[i], c->a_max_bar[i], d_bar, &spot);
+    if (n == 0) return MFT_ERR_RANGE;
+    node_store *st = &c->stores[t];
+    if (!node_store_reserve(st, n)) return MFT_ERR_NOMEM;
+    size_t sw;
+    mft_muller_summary s;
+    const mft_status r = mft__path_table_fill(c->table, &spot, c->a_max_bar[i], d_bar,
+                                              st->v[0] + st->count, st->v[1] + st->count, &sw, &s);
+    if (r != MFT_OK) return r;
+    stored_at(c, t, i, st->count, n, sw, 0);
+    st->count += n;
+    take_summary(c, i, &s);
+    return MFT_OK;
 }
 
 /* Contact i's whole path on thread t, into its store, and its summary; *done as
@@ -2549,13 +2595,16 @@ static void take_summary(mft_contact *c, int t, size_t i) {
 static int integrate_path(mft_contact *c, int t, size_t i, path_round *pr, mft_error *err,
                           size_t *done) {
     if (path_round_stopping(pr)) return 0;
-    mft_status st = solve_path(c, t, i, -INFINITY);
-    if (st == MFT_OK && !store_path(c, t, i, c->solvers[t], 0)) st = MFT_ERR_NOMEM;
+    mft_status st = c->table != NULL ? table_path_to_store(c, t, i) : MFT_ERR_RANGE;
+    if (st != MFT_OK && st != MFT_ERR_NOMEM) { /* integrated, as solve_path does then */
+        st = integrate_until(c, t, i, -INFINITY);
+        if (st == MFT_OK && !store_path(c, t, i, c->solvers[t], 0)) st = MFT_ERR_NOMEM;
+        if (st == MFT_OK) take_summary(c, i, mft_muller_path_summary(c->solvers[t]));
+    }
     if (st != MFT_OK) {
         path_round_fail(c, pr, i, st, t, err);
         return 0;
     }
-    take_summary(c, t, i);
     *done = path_round_batch(c, pr, *done);
     return 1;
 }
@@ -2653,7 +2702,7 @@ static double last_release(mft_contact *c) {
             if (c->radius_m[i] > c->radius_m[slowest]) slowest = i; /* K ∝ R^(−1/3) */
         }
         const double K = mft_muller_K(&c->material, c->radius_m[slowest], c->beta);
-        const double d_bar = (c->loading.delta_max_m - c->gap_m[deepest]) / c->delta0_m[deepest];
+        const double d_bar = start_bar(c, deepest);
         double bound = -INFINITY;
         if (mft__muller_path_solve_until(c->solvers[0], c->material.gent_schultz_n, K,
                                          c->a_max_bar[deepest], d_bar, c->tol,
@@ -2665,7 +2714,7 @@ static double last_release(mft_contact *c) {
                 first = i;
         double U = INFINITY;
         if (isfinite(bound) && solve_path(c, 0, first, -INFINITY) == MFT_OK) {
-            take_summary(c, 0, first);
+            take_summary(c, first, mft_muller_path_summary(c->solvers[0]));
             U = c->release_m[first];
         }
 #pragma omp parallel for schedule(dynamic, 4)
@@ -2678,7 +2727,7 @@ static double last_release(mft_contact *c) {
             /* `first` is solved already (its release is U); the others once here */
             if (!(isfinite(U) && i == first)) {
                 if (solve_path(c, t, i, -INFINITY) != MFT_OK) continue; /* reported later */
-                take_summary(c, t, i);
+                take_summary(c, i, mft_muller_path_summary(c->solvers[t]));
             }
             double *slot = &c->scalars[i / c->block_size - c->block_first];
 #pragma omp critical(mft_contact_last_release)

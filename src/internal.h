@@ -173,6 +173,24 @@ void mft__lobatto_basis(const double *points, int count, double x, double *w);
  * solver's own arrays (node derivatives, pull-off search) are not filled. */
 mft_status mft__path_table_path(const mft__path_table *table, mft_muller_path *path, double K,
                                 double a_bar_start, double delta_bar_start, double stop_bar);
+/* Where a path lies in the table: its panel and the weights of the panel's reference paths. */
+#define MFT__PATH_TABLE_REFS 36
+typedef struct {
+    const struct mft__path_table_panel *panel;
+    double w[MFT__PATH_TABLE_REFS];
+} mft__path_spot;
+/* The spot of the path for K and an equilibrium start (ā_s, δ̄_s), and how many nodes it has;
+ * 0 where mft__path_table_path is MFT_ERR_RANGE. */
+size_t mft__path_table_locate(const mft__path_table *table, double K, double a_bar_start,
+                              double delta_bar_start, mft__path_spot *spot);
+/* Its whole path's nodes (as many as mft__path_table_locate said) written into a_bar[] and
+ * delta_bar[], the first node of phase A, and the summary: the nodes, bit for bit, that
+ * mft__path_table_path gives with stop_bar = −∞, made where the caller keeps them (a store of
+ * paths, src/contact.c) instead of copied there. MFT_ERR_NUMERIC as that function. */
+mft_status mft__path_table_fill(const mft__path_table *table, const mft__path_spot *spot,
+                                double a_bar_start, double delta_bar_start, double *a_bar,
+                                double *delta_bar, size_t *switch_index,
+                                mft_muller_summary *summary);
 /* The same path's nodes from the last one at or above keep_bar (its index into *first); the
  * nodes before it are not made (NaN), nor checked, nor those after the first below stop_bar:
  * what a window of the path needs (the pull-off's, src/contact.c) for a few of its ~80 nodes'

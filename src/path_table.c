@@ -35,6 +35,8 @@
 #define S_DEGREE 8
 #define LNK_PANEL_WIDTH 0.04
 #define K_DEGREE 3
+_Static_assert((S_DEGREE + 1) * (K_DEGREE + 1) == MFT__PATH_TABLE_REFS,
+               "a spot's weights are the reference paths'");
 /* A range narrower than this is a point: one interpolation node, its value used across the
  * range (the paths' features vary by O(1) per unit of s and ln K). */
 #define POINT_RANGE 1e-12
@@ -50,7 +52,7 @@
 #define GRID_GAP 1e-6           /* no grid point nearer than this to the switch, in u or v */
 #define START_SLACK 1e-9        /* |δ̄_s − δ̄_eq(ā_s)| of an equilibrium start, relative */
 
-typedef struct {
+typedef struct mft__path_table_panel {
     size_t nu, nv;
     double *u, *v;  /* the grids, both decreasing, inside (0, 1) */
     double *values; /* field f of reference r at values[r * fields + f]: a path is synthesised
@@ -276,20 +278,27 @@ MFT__AVX2_CLONES static void fields_at(const mft__path_table *t, const panel *p,
     }
 }
 
-mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *path, double K,
-                                     double a_bar_start, double delta_bar_start,
-                                     double keep_bar, double stop_bar, size_t *first) {
-    double w[(S_DEGREE + 1) * (K_DEGREE + 1)];
-    *first = 0;
+size_t mft__path_table_locate(const mft__path_table *t, double K, double a_bar_start,
+                              double delta_bar_start, mft__path_spot *spot) {
     /* tabulated from equilibrium starts: a start that would first stick is not one of them */
     if (!(fabs(delta_bar_start - mft_jkr_equilibrium_delta_bar(a_bar_start)) <=
           START_SLACK * (1.0 + fabs(delta_bar_start))))
-        return MFT_ERR_RANGE;
-    const panel *p = weights_at(t, sqrt(a_bar_start), log(K), w);
-    if (p == NULL) return MFT_ERR_RANGE;
+        return 0;
+    const panel *p = weights_at(t, sqrt(a_bar_start), log(K), spot->w);
+    spot->panel = p;
+    return p == NULL ? 0 : p->nu + p->nv + 3;
+}
+
+/* The nodes of the path at spot into a[], d[] (room for all of them), from the last node at or
+ * above keep_bar (*first) to the first below stop_bar (*kept: one past it), and its summary;
+ * MFT_ERR_NUMERIC when those nodes are not a path's. */
+static mft_status synthesise(const mft__path_table *t, const mft__path_spot *spot,
+                             double a_bar_start, double delta_bar_start, double keep_bar,
+                             double stop_bar, double *a, double *d, size_t *first,
+                             size_t *kept_out, mft_muller_summary *summary) {
+    const panel *p = spot->panel;
+    const double *w = spot->w;
     const size_t count = p->nu + p->nv + 3, sw = p->nu + 1;
-    double *a, *d;
-    if (!mft__muller_path_prepare(path, t->n, K, t->tol, count, &a, &d)) return MFT_ERR_NOMEM;
     double head[FIELDS_BEFORE_GRID];
     fields_at(t, p, 0, FIELDS_BEFORE_GRID, w, head);
     const double d_sw = head[0], a_sw = head[1], d_detach = head[2];
@@ -367,13 +376,41 @@ mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *
     for (size_t k = k0; k + 1 < kept; ++k)
         if (!(d[k + 1] < d[k]) || !(a[k + 1] <= a[k]) || (k >= sw && !(a[k + 1] < a[k])))
             return MFT_ERR_NUMERIC;
-    const int stopped = kept < count;
-    mft_muller_summary s = {a_bar_start, delta_bar_start, NAN, NAN, NAN, NAN, NAN, 0};
-    if (!stopped) {
-        s.delta_bar_detach = d_detach;
-        s.work_bar = head[3];
+    *summary = (mft_muller_summary){a_bar_start, delta_bar_start, NAN, NAN, NAN, NAN, NAN, 0};
+    if (kept == count) {
+        summary->delta_bar_detach = d_detach;
+        summary->work_bar = head[3];
     }
-    mft__muller_path_finish(path, kept, sw, stopped, &s);
+    *first = k0;
+    *kept_out = kept;
+    return MFT_OK;
+}
+
+mft_status mft__path_table_fill(const mft__path_table *t, const mft__path_spot *spot,
+                                double a_bar_start, double delta_bar_start, double *a_bar,
+                                double *delta_bar, size_t *switch_index,
+                                mft_muller_summary *summary) {
+    size_t first, kept;
+    *switch_index = spot->panel->nu + 1;
+    return synthesise(t, spot, a_bar_start, delta_bar_start, INFINITY, -INFINITY, a_bar,
+                      delta_bar, &first, &kept, summary);
+}
+
+mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *path, double K,
+                                     double a_bar_start, double delta_bar_start,
+                                     double keep_bar, double stop_bar, size_t *first) {
+    mft__path_spot spot;
+    *first = 0;
+    const size_t count = mft__path_table_locate(t, K, a_bar_start, delta_bar_start, &spot);
+    if (count == 0) return MFT_ERR_RANGE;
+    double *a, *d;
+    if (!mft__muller_path_prepare(path, t->n, K, t->tol, count, &a, &d)) return MFT_ERR_NOMEM;
+    size_t k0, kept;
+    mft_muller_summary s;
+    const mft_status st = synthesise(t, &spot, a_bar_start, delta_bar_start, keep_bar, stop_bar,
+                                     a, d, &k0, &kept, &s);
+    if (st != MFT_OK) return st;
+    mft__muller_path_finish(path, kept, spot.panel->nu + 1, kept < count, &s);
     *first = k0;
     return MFT_OK;
 }
