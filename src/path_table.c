@@ -25,6 +25,7 @@
 #include <string.h>
 
 #include "internal.h"
+#include "mft/contact.h"
 #include "mft/jkr.h"
 
 /* Panel widths and Chebyshev degrees: with n = 0.25 and K from 0.1 to 10, panels 0.075–0.1 wide
@@ -586,7 +587,7 @@ mft__path_table *mft__path_table_build(double n, double K_lo, double K_hi, doubl
     memset(info, 0, sizeof *info);
     if (tol == 0.0) tol = MFT_MULLER_DEFAULT_TOLERANCE;
     *why = "the tolerance is below 1e-12 (its reference paths would need less than 1e-14)";
-    if (!(tol >= 1e-12)) return NULL;
+    if (!(tol >= MFT_CONTACT_TABLE_MIN_TOLERANCE)) return NULL;
     *why = "the tolerance is above 1e-3 or n is outside (0, 1]";
     if (!(tol <= 1e-3) || !(n > 0.0 && n <= 1.0)) return NULL;
     *why = "the law is stiff (the quasi-elastic limit has its own integrator)";

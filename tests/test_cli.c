@@ -307,6 +307,22 @@ static void test_run_paths_reported(void **state) {
     assert_true(fabs(num(t, "pull_off_N") - num(d, "pull_off_N")) <= 1e-8 * num(d, "pull_off_N"));
     cJSON_Delete(runs[0]);
     cJSON_Delete(runs[1]);
+    /* auto below the table's tightest tolerance integrates every path, and says so first; at
+     * the default tolerance, or with -q, it says nothing */
+    const char *shrink_loud = "--set surface.side='5 mm' --set protocol.unloading=viscoelastic";
+    const char *extra[3] = {"--tolerance 1e-13", "", "--tolerance 1e-13 -q"};
+    for (int k = 0; k < 3; ++k) {
+        snprintf(args, sizeof args, "run examples/paper/sigma5.ini %s %s -o '%s/pn%d'",
+                 shrink_loud, extra[k], support_tmp, k);
+        assert_int_equal(run_mft(args, out, sizeof out), 0);
+        const char *note = strstr(out, "mft: note: with --tolerance below 1e-12 no table");
+        if (k == 0) {
+            assert_non_null(note);
+            assert_true(note == out); /* before any progress */
+        } else {
+            assert_null(note);
+        }
+    }
 }
 
 static void test_plot(void **state) {

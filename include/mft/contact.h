@@ -175,13 +175,17 @@ void mft_contact_set_path_budget(mft_contact *contact, size_t bytes);
  *   the start ā_s^(1/2) and of ln K, built for the unloading's ranges and checked against direct
  *   integrations between its points (src/path_table.c, docs/model.md); a contact's path then
  *   costs a few microseconds instead of an integration. Where no table can be built (a stiff
- *   law, a tolerance below 1e-12, checks that miss) the unloading fails with MFT_ERR_RANGE.
+ *   law, a tolerance below MFT_CONTACT_TABLE_MIN_TOLERANCE, checks that miss) the unloading
+ *   fails with MFT_ERR_RANGE.
  * - AUTO (the default): TABULATED from MFT_CONTACT_TABLE_CONTACTS contacts at Δ_max on, when
  *   the table's own integrations (estimated from the ranges of radii and starts) are at most an
  *   eighth of the contacts and one can be built; DIRECT otherwise.
  * Every part of a split cycle must be given the same mode. */
 typedef enum { MFT_PATHS_AUTO = 0, MFT_PATHS_DIRECT = 1, MFT_PATHS_TABULATED = 2 } mft_paths_mode;
 #define MFT_CONTACT_TABLE_CONTACTS 4096
+/* The tightest Muller tolerance a table is built for (its reference paths are integrated 100
+ * times more tightly): below it, AUTO integrates every path and TABULATED fails. */
+#define MFT_CONTACT_TABLE_MIN_TOLERANCE 1e-12
 void mft_contact_set_paths(mft_contact *contact, mft_paths_mode mode);
 
 #ifdef __cplusplus
