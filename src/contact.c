@@ -319,6 +319,7 @@ struct mft_contact {
     int unloaded;
     unsigned mode;
     double beta, tol; /* of the viscoelastic paths */
+    mft__muller_law law; /* their law but K (law_of sets a path's) */
     /* viscoelastic paths: one solver and one compact node store per thread; path i has
      * path_count[i] nodes from path_offset[i] in store path_store[i] */
     int threads;
@@ -679,15 +680,20 @@ static double start_bar(const mft_contact *c, size_t i) {
     return (c->loading.delta_max_m - c->gap_m[i]) / c->delta0_m[i];
 }
 
-static mft__muller_law path_of_law(const mft_contact *c, size_t i) {
-    return mft__muller_law_make(c->material.gent_schultz_n, c->muller_K[i], c->tol);
+/* The unloading's law with K (a division and a floor less a view than mft__muller_law_make,
+ * the same values). */
+static mft__muller_law law_of(const mft_contact *c, double K) {
+    mft__muller_law law = c->law;
+    law.K = K;
+    return law;
 }
+
 
 static mft__path_view path_of(const mft_contact *c, size_t i) {
     const size_t o = c->path_offset[i];
     double *const *v = c->stores[c->path_store[i]].v;
     return (mft__path_view){c->path_count[i], c->path_switch[i], v[0] + o, v[1] + o,
-                            path_of_law(c, i), c->path_base[i]};
+                            law_of(c, c->muller_K[i]), c->path_base[i]};
 }
 
 /* Asks for the lines of contact i's path that a walk starting near node `hint` reads first
@@ -1262,7 +1268,7 @@ static mft__path_view visco_cluster_view(const mft_contact *c, const visco_clust
     const size_t o = vc->offset[v];
     return (mft__path_view){vc->count[v], vc->switch_index[v], vc->nodes.v[0] + o,
                             vc->nodes.v[1] + o,
-                            mft__muller_law_make(c->material.gent_schultz_n, vc->K[v], c->tol),
+                            law_of(c, vc->K[v]),
                             0};
 }
 
@@ -3444,6 +3450,7 @@ mft_status mft_contact_unload(mft_contact *c, unsigned mode, double beta, double
         for (int t = 0; t < c->threads; ++t) c->stores[t].count = 0;
         c->beta = beta; /* the paths' law, for their dense output (path_of) */
         c->tol = tol;
+        c->law = mft__muller_law_make(c->material.gent_schultz_n, 1.0, tol);
 #pragma omp parallel for schedule(static)
         for (long li = 0; li < (long)c->active; ++li)
             c->muller_K[li] = mft_muller_K(&c->material, c->radius_m[li], beta);
