@@ -2504,11 +2504,6 @@ static void path_round_fail(const mft_contact *c, path_round *pr, size_t i, mft_
     }
 }
 
-/* Contact i's Muller path on thread t's solver, from its equilibrium at Δ_max to detachment
- * or to the first node below δ̄ = stop_bar: from the table when there is one (integrated if
- * its interpolated nodes were not a path, which no check has met), else integrated. Only its
- * nodes from *first on are made (a table's, from the last node at or above keep_bar, when that
- * is in phase A: mft__path_table_path_from). */
 /* Contact i's path integrated on thread t's solver to the first node below stop_bar. */
 static mft_status integrate_until(const mft_contact *c, int t, size_t i, double stop_bar) {
     return mft__muller_path_solve_until(c->solvers[t], c->material.gent_schultz_n,
@@ -2516,20 +2511,15 @@ static mft_status integrate_until(const mft_contact *c, int t, size_t i, double 
                                         stop_bar);
 }
 
-static mft_status solve_path_from(const mft_contact *c, int t, size_t i, double keep_bar,
-                                  double stop_bar, size_t *first) {
-    if (c->table != NULL && mft__path_table_path_from(c->table, c->solvers[t], c->muller_K[i],
-                                                      c->a_max_bar[i], start_bar(c, i),
-                                                      keep_bar, stop_bar, first) == MFT_OK)
-        return MFT_OK;
-    *first = 0;
-    return integrate_until(c, t, i, stop_bar);
-}
-
-/* The whole path (from its start) to stop_bar. */
+/* Contact i's Muller path on thread t's solver, from its equilibrium at Δ_max to detachment
+ * or to the first node below δ̄ = stop_bar: from the table when there is one (integrated if
+ * its interpolated nodes were not a path, which no check has met), else integrated. */
 static mft_status solve_path(const mft_contact *c, int t, size_t i, double stop_bar) {
-    size_t first;
-    return solve_path_from(c, t, i, INFINITY, stop_bar, &first);
+    if (c->table != NULL && mft__path_table_path(c->table, c->solvers[t], c->muller_K[i],
+                                                 c->a_max_bar[i], start_bar(c, i),
+                                                 stop_bar) == MFT_OK)
+        return MFT_OK;
+    return integrate_until(c, t, i, stop_bar);
 }
 
 /* The table of this unloading's paths, when its mode asks for one (see mft_paths_mode): for
@@ -2573,11 +2563,21 @@ static void take_summary(mft_contact *c, size_t i, const mft_muller_summary *s) 
     c->path_steps[i] = s->steps;
 }
 
-/* Contact i's whole path from the table, its nodes made in thread t's store itself rather
- * than copied there from the solver (the copy was ~3 % of a 10^6-cap viscoelastic unloading),
- * and its summary: MFT_OK, MFT_ERR_NOMEM, or MFT_ERR_RANGE or MFT_ERR_NUMERIC where
- * solve_path would integrate it. */
-static mft_status table_path_to_store(mft_contact *c, int t, size_t i) {
+/* The first node of a window of a path's nodes d[k0 .. kept) that a view needs: the last one
+ * at or above keep_bar (a sample at or below it then falls between two kept nodes). */
+static size_t window_start(const double *d, size_t k0, size_t kept, double keep_bar) {
+    while (k0 + 1 < kept && d[k0 + 1] >= keep_bar) ++k0;
+    return k0;
+}
+
+/* Contact i's path from the table, its nodes made in thread t's store itself rather than
+ * copied there from the solver (the copy was ~3 % of a 10^6-cap viscoelastic unloading): from
+ * its last node at or above keep_bar to its first below stop_bar (the whole path for +∞ and
+ * −∞, a window around the pull-off else: keep_bracket), and its summary. MFT_OK,
+ * MFT_ERR_NOMEM, or MFT_ERR_RANGE or MFT_ERR_NUMERIC where the table cannot give it (the
+ * caller integrates it then, as solve_path does). */
+static mft_status table_path_to_store(mft_contact *c, int t, size_t i, double keep_bar,
+                                      double stop_bar, mft_muller_summary *s) {
     const double d_bar = start_bar(c, i);
     mft__path_spot spot;
     const size_t n =
@@ -2585,14 +2585,18 @@ static mft_status table_path_to_store(mft_contact *c, int t, size_t i) {
     if (n == 0) return MFT_ERR_RANGE;
     node_store *st = &c->stores[t];
     if (!node_store_reserve(st, n)) return MFT_ERR_NOMEM;
-    size_t sw;
-    mft_muller_summary s;
-    const mft_status r = mft__path_table_fill(c->table, &spot, c->a_max_bar[i], d_bar,
-                                              st->v[0] + st->count, st->v[1] + st->count, &sw, &s);
+    double *a = st->v[0] + st->count, *d = st->v[1] + st->count;
+    size_t k0, kept, sw;
+    const mft_status r = mft__path_table_fill(c->table, &spot, c->a_max_bar[i], d_bar, keep_bar,
+                                              stop_bar, a, d, &k0, &kept, &sw, s);
     if (r != MFT_OK) return r;
-    stored_at(c, t, i, st->count, n, sw, 0);
-    st->count += n;
-    take_summary(c, i, &s);
+    k0 = window_start(d, k0, kept, keep_bar);
+    if (k0 > 0) { /* the window to the front of the room it was made in */
+        memmove(a, a + k0, (kept - k0) * sizeof *a);
+        memmove(d, d + k0, (kept - k0) * sizeof *d);
+    }
+    stored_at(c, t, i, st->count, kept - k0, sw, k0);
+    st->count += kept - k0;
     return MFT_OK;
 }
 
@@ -2601,7 +2605,10 @@ static mft_status table_path_to_store(mft_contact *c, int t, size_t i) {
 static int integrate_path(mft_contact *c, int t, size_t i, path_round *pr, mft_error *err,
                           size_t *done) {
     if (path_round_stopping(pr)) return 0;
-    mft_status st = c->table != NULL ? table_path_to_store(c, t, i) : MFT_ERR_RANGE;
+    mft_muller_summary s;
+    mft_status st = c->table != NULL ? table_path_to_store(c, t, i, INFINITY, -INFINITY, &s)
+                                     : MFT_ERR_RANGE;
+    if (st == MFT_OK) take_summary(c, i, &s);
     if (st != MFT_OK && st != MFT_ERR_NOMEM) { /* integrated, as solve_path does then */
         st = integrate_until(c, t, i, -INFINITY);
         if (st == MFT_OK && !store_path(c, t, i, c->solvers[t], 0)) st = MFT_ERR_NOMEM;
@@ -2887,14 +2894,18 @@ static void keep_bracket(mft_contact *c, double lo_m, double hi_m, path_round *p
                 continue;
             }
             const double top = (hi_m - c->gap_m[i]) / c->delta0_m[i];
-            size_t k0;
             const double bottom = (lo_m - c->gap_m[i]) / c->delta0_m[i];
-            mft_status st = solve_path_from(c, t, i, top, bottom, &k0);
-            if (st == MFT_OK) {
-                mft__path_view v;
-                mft__muller_path_view(c->solvers[t], &v);
-                while (k0 + 1 < v.count && v.d[k0 + 1] >= top) ++k0;
-                if (!store_path(c, t, i, c->solvers[t], k0)) st = MFT_ERR_NOMEM;
+            mft_muller_summary s;
+            mft_status st = c->table != NULL ? table_path_to_store(c, t, i, top, bottom, &s)
+                                             : MFT_ERR_RANGE;
+            if (st != MFT_OK && st != MFT_ERR_NOMEM) { /* integrated, as solve_path does */
+                st = integrate_until(c, t, i, bottom);
+                if (st == MFT_OK) {
+                    mft__path_view v;
+                    mft__muller_path_view(c->solvers[t], &v);
+                    if (!store_path(c, t, i, c->solvers[t], window_start(v.d, 0, v.count, top)))
+                        st = MFT_ERR_NOMEM;
+                }
             }
             if (st != MFT_OK) {
                 path_round_fail(c, pr, i, st, t, err);

@@ -183,13 +183,15 @@ typedef struct {
  * 0 where mft__path_table_path is MFT_ERR_RANGE. */
 size_t mft__path_table_locate(const mft__path_table *table, double K, double a_bar_start,
                               double delta_bar_start, mft__path_spot *spot);
-/* Its whole path's nodes (as many as mft__path_table_locate said) written into a_bar[] and
- * delta_bar[], the first node of phase A, and the summary: the nodes, bit for bit, that
- * mft__path_table_path gives with stop_bar = −∞, made where the caller keeps them (a store of
- * paths, src/contact.c) instead of copied there. MFT_ERR_NUMERIC as that function. */
+/* Its nodes written into a_bar[] and delta_bar[] (room for as many as mft__path_table_locate
+ * said), those from the last one at or above keep_bar (*first) to the first below stop_bar
+ * (*kept: one past it; the others NaN or not written), the first node of phase A and the
+ * summary: bit for bit those of mft__path_table_path_from, made where the caller keeps them (a
+ * store of paths, src/contact.c) instead of copied there. MFT_ERR_NUMERIC as that function. */
 mft_status mft__path_table_fill(const mft__path_table *table, const mft__path_spot *spot,
-                                double a_bar_start, double delta_bar_start, double *a_bar,
-                                double *delta_bar, size_t *switch_index,
+                                double a_bar_start, double delta_bar_start, double keep_bar,
+                                double stop_bar, double *a_bar, double *delta_bar,
+                                size_t *first, size_t *kept, size_t *switch_index,
                                 mft_muller_summary *summary);
 /* The same path's nodes from the last one at or above keep_bar (its index into *first); the
  * nodes before it are not made (NaN), nor checked, nor those after the first below stop_bar:

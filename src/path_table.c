@@ -290,16 +290,15 @@ size_t mft__path_table_locate(const mft__path_table *t, double K, double a_bar_s
     return p == NULL ? 0 : p->nu + p->nv + 3;
 }
 
-/* The nodes of the path at spot into a[], d[] (room for all of them), from the last node at or
- * above keep_bar (*first) to the first below stop_bar (*kept: one past it), and its summary;
- * MFT_ERR_NUMERIC when those nodes are not a path's. */
-static mft_status synthesise(const mft__path_table *t, const mft__path_spot *spot,
-                             double a_bar_start, double delta_bar_start, double keep_bar,
-                             double stop_bar, double *a, double *d, size_t *first,
-                             size_t *kept_out, mft_muller_summary *summary) {
+mft_status mft__path_table_fill(const mft__path_table *t, const mft__path_spot *spot,
+                                double a_bar_start, double delta_bar_start, double keep_bar,
+                                double stop_bar, double *a, double *d, size_t *first,
+                                size_t *kept_out, size_t *switch_index,
+                                mft_muller_summary *summary) {
     const panel *p = spot->panel;
     const double *w = spot->w;
     const size_t count = p->nu + p->nv + 3, sw = p->nu + 1;
+    *switch_index = sw;
     double head[FIELDS_BEFORE_GRID];
     fields_at(t, p, 0, FIELDS_BEFORE_GRID, w, head);
     const double d_sw = head[0], a_sw = head[1], d_detach = head[2];
@@ -387,16 +386,6 @@ static mft_status synthesise(const mft__path_table *t, const mft__path_spot *spo
     return MFT_OK;
 }
 
-mft_status mft__path_table_fill(const mft__path_table *t, const mft__path_spot *spot,
-                                double a_bar_start, double delta_bar_start, double *a_bar,
-                                double *delta_bar, size_t *switch_index,
-                                mft_muller_summary *summary) {
-    size_t first, kept;
-    *switch_index = spot->panel->nu + 1;
-    return synthesise(t, spot, a_bar_start, delta_bar_start, INFINITY, -INFINITY, a_bar,
-                      delta_bar, &first, &kept, summary);
-}
-
 mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *path, double K,
                                      double a_bar_start, double delta_bar_start,
                                      double keep_bar, double stop_bar, size_t *first) {
@@ -406,12 +395,12 @@ mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *
     if (count == 0) return MFT_ERR_RANGE;
     double *a, *d;
     if (!mft__muller_path_prepare(path, t->n, K, t->tol, count, &a, &d)) return MFT_ERR_NOMEM;
-    size_t k0, kept;
+    size_t k0, kept, sw;
     mft_muller_summary s;
-    const mft_status st = synthesise(t, &spot, a_bar_start, delta_bar_start, keep_bar, stop_bar,
-                                     a, d, &k0, &kept, &s);
+    const mft_status st = mft__path_table_fill(t, &spot, a_bar_start, delta_bar_start, keep_bar,
+                                               stop_bar, a, d, &k0, &kept, &sw, &s);
     if (st != MFT_OK) return st;
-    mft__muller_path_finish(path, kept, spot.panel->nu + 1, kept < count, &s);
+    mft__muller_path_finish(path, kept, sw, kept < count, &s);
     *first = k0;
     return MFT_OK;
 }

@@ -233,6 +233,28 @@ static void test_stopped_path_and_threads(void **state) {
         assert_int_equal(got, upto);
         assert_memory_equal(a + first, whole_a + first, (upto - first) * sizeof(double));
         assert_memory_equal(d + first, whole_d + first, (upto - first) * sizeof(double));
+        /* the same window made where a caller keeps it (mft__path_table_fill, the stores of
+         * src/contact.c): the same nodes, bounds, switch and summary */
+        mft__path_spot spot;
+        assert_int_equal(mft__path_table_locate(t2, K, a_s, d_s, &spot), count);
+        double *fa = malloc(count * sizeof(double)), *fd = malloc(count * sizeof(double));
+        assert_non_null(fa);
+        assert_non_null(fd);
+        size_t f_first = SIZE_MAX, f_kept = 0, f_sw = 0;
+        mft_muller_summary f_sum;
+        assert_int_equal(mft__path_table_fill(t2, &spot, a_s, d_s, top, w >= 2 ? -INFINITY : stop,
+                                              fa, fd, &f_first, &f_kept, &f_sw, &f_sum),
+                         MFT_OK);
+        assert_int_equal(f_first, first);
+        assert_int_equal(f_kept, got);
+        assert_int_equal(f_sw, sw);
+        assert_memory_equal(fa + first, a + first, (got - first) * sizeof(double));
+        assert_memory_equal(fd + first, d + first, (got - first) * sizeof(double));
+        const mft_muller_summary *p_sum = mft_muller_path_summary(f->table_path);
+        assert_memory_equal(&f_sum.delta_bar_detach, &p_sum->delta_bar_detach, sizeof(double));
+        assert_memory_equal(&f_sum.work_bar, &p_sum->work_bar, sizeof(double));
+        free(fa);
+        free(fd);
     }
     /* a window from phase D to a stop in phase A: the same bits to the first node below it */
     const double stop_a = 0.5 * (whole_d[sw + 2] + whole_d[sw + 3]);
