@@ -8,6 +8,7 @@
 #include <time.h>
 
 #include "mft/plot.h"
+#include "mft/scenario.h"
 
 /* Exit codes of every subcommand; CLI_HELP: --help was shown, exit 0. */
 enum { EXIT_OK = 0, EXIT_FAILURE_RUN = 1, EXIT_USAGE = 2, CLI_HELP = -1 };
@@ -83,6 +84,10 @@ int cli_progress_report(size_t done, size_t total, void *user);
  * the same state): at most two lines a second, "mft: cycle 3 of 40: Muller paths 45 % (874000
  * of 1942718 integrations)": one per contact, two when the paths are streamed; non-zero once a SIGINT or SIGTERM came, which stops the cycle. */
 int cli_progress_paths(size_t done, size_t total, void *user);
+
+/* Unless quiet: a note on standard error when --tolerance leaves auto without a table of
+ * Muller paths for the scenario's viscoelastic cycles (every path integrated). */
+void cli_note_tolerance(const cli_scenario_args *args, const mft_scenario *sc);
 
 /* mft run in this process alone: loads the scenario, runs, says where the results are; the
  * exit status. */

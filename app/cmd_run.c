@@ -136,6 +136,17 @@ static int launched_ranks(void) {
     return getenv("PMIX_RANK") != NULL ? -1 : 0;
 }
 
+void cli_note_tolerance(const cli_scenario_args *args, const mft_scenario *sc) {
+    if (!args->quiet && args->paths == MFT_PATHS_AUTO && args->tolerance > 0.0 &&
+        args->tolerance < MFT_CONTACT_TABLE_MIN_TOLERANCE &&
+        (sc->protocol.unloading & MFT_UNLOADING_VISCOELASTIC))
+        fprintf(stderr,
+                "mft: note: --tolerance below %g: no table of Muller paths, so a viscoelastic "
+                "cycle of %d contacts or more integrates every contact's path too (10 to 25 "
+                "times slower at 10^5 to 10^6 contacts; --paths in docs/cli.md)\n",
+                MFT_CONTACT_TABLE_MIN_TOLERANCE, MFT_CONTACT_TABLE_CONTACTS);
+}
+
 int cli_run_serial(const cli_scenario_args *args, const char *out_dir) {
     mft_scenario *sc = malloc(sizeof *sc);
     if (sc == NULL) {
@@ -149,13 +160,7 @@ int cli_run_serial(const cli_scenario_args *args, const char *out_dir) {
         free(sc);
         return EXIT_FAILURE_RUN;
     }
-    if (!args->quiet && args->paths == MFT_PATHS_AUTO && args->tolerance > 0.0 &&
-        args->tolerance < MFT_CONTACT_TABLE_MIN_TOLERANCE)
-        fprintf(stderr,
-                "mft: note: with --tolerance below %g no table of Muller paths is built: every "
-                "contact's path is integrated (10 to 25 times slower at 10^5 to 10^6 contacts; "
-                "--paths in docs/cli.md)\n",
-                MFT_CONTACT_TABLE_MIN_TOLERANCE);
+    cli_note_tolerance(args, sc);
     cli_progress ps;
     cli_progress_init(&ps, args->quiet);
     const mft_run_options opts = {.muller_tolerance = args->tolerance,

@@ -612,6 +612,7 @@ int cli_run_mpi(const cli_scenario_args *args, const char *out_dir) {
     MPI_CHECK(MPI_Bcast(&ok, 1, MPI_INT, 0, MPI_COMM_WORLD));
     if (!ok) goto done;
     MPI_CHECK(MPI_Bcast(sc, (int)sizeof *sc, MPI_BYTE, 0, MPI_COMM_WORLD));
+    if (rank == 0) cli_note_tolerance(args, sc);
     const mft_run_options opts = {.muller_tolerance = args->tolerance,
                                   .force = args->force,
                                   .resume = args->resume,

@@ -674,7 +674,6 @@ static double jkr_a_bar(const mft_contact *c, double d_bar) {
     return s * s;
 }
 
-/* Contact i's Muller law on the last viscoelastic unloading. */
 /* Contact i's δ̄ at Δ_max: its path's start, with ā_max. */
 static double start_bar(const mft_contact *c, size_t i) {
     return (c->loading.delta_max_m - c->gap_m[i]) / c->delta0_m[i];
@@ -688,7 +687,7 @@ static mft__muller_law law_of(const mft_contact *c, double K) {
     return law;
 }
 
-
+/* Contact i's stored path (or window) on the last viscoelastic unloading. */
 static mft__path_view path_of(const mft_contact *c, size_t i) {
     const size_t o = c->path_offset[i];
     double *const *v = c->stores[c->path_store[i]].v;
@@ -1237,8 +1236,6 @@ static void cluster_at(const mft_contact *c, enum branch b, const cluster_tree *
  * Below such stretches the contacts go one by one, as without clusters. */
 #define VISCO_CLUSTER_REACH 4.0
 
-/* Appends n nodes (a[k], d[k]) to st (grown as needed): their offset into *at, or 0 when out
- * of memory. */
 /* Room in st for n more nodes (grown as needed); 0 when out of memory. */
 static int node_store_reserve(node_store *st, size_t n) {
     if (st->count + n > st->capacity) {
@@ -1254,6 +1251,8 @@ static int node_store_reserve(node_store *st, size_t n) {
     return 1;
 }
 
+/* Appends n nodes (a[k], d[k]) to st (grown as needed): their offset into *at, or 0 when out
+ * of memory. */
 static int node_store_append(node_store *st, const double *a, const double *d, size_t n,
                              size_t *at) {
     if (!node_store_reserve(st, n)) return 0;
@@ -1267,9 +1266,7 @@ static int node_store_append(node_store *st, const double *a, const double *d, s
 static mft__path_view visco_cluster_view(const mft_contact *c, const visco_cluster *vc, int v) {
     const size_t o = vc->offset[v];
     return (mft__path_view){vc->count[v], vc->switch_index[v], vc->nodes.v[0] + o,
-                            vc->nodes.v[1] + o,
-                            law_of(c, vc->K[v]),
-                            0};
+                            vc->nodes.v[1] + o, law_of(c, vc->K[v]), 0};
 }
 
 /* The radii R_k of the Lobatto points t_pts of [ln r_lo, ln r_hi], their scales into vc. */
@@ -2408,8 +2405,6 @@ mft_status mft_contact_probe(mft_contact *c, double load_N, mft_probe_result *ou
 
 /* ---- viscoelastic paths ----------------------------------------------------------------- */
 
-/* Appends nodes [k0, count) of a solved path to a thread's compact store (amortised growth: the
- * buffers are kept across unloadings) as contact i's path. */
 /* Contact i's path, with its first node of phase A, as thread t's store holds it from offset
  * on: n of its nodes from node k0. */
 static void stored_at(mft_contact *c, int t, size_t i, size_t offset, size_t n,
@@ -2421,6 +2416,8 @@ static void stored_at(mft_contact *c, int t, size_t i, size_t offset, size_t n,
     c->path_base[i] = k0;
 }
 
+/* Appends nodes [k0, count) of a solved path to a thread's compact store (amortised growth: the
+ * buffers are kept across unloadings) as contact i's path. */
 static int store_path(mft_contact *c, int t, size_t i, const mft_muller_path *path, size_t k0) {
     mft__path_view v;
     mft__muller_path_view(path, &v);
@@ -2600,20 +2597,35 @@ static mft_status table_path_to_store(mft_contact *c, int t, size_t i, double ke
     return MFT_OK;
 }
 
+/* Contact i's path on thread t into its store, from its last node at or above keep_bar to its
+ * first below stop_bar (the whole path for +∞ and −∞, a window around the pull-off else): from
+ * the table, made in the store itself, else integrated (as solve_path does) and copied there;
+ * with `summary`, its release, work and steps taken. MFT_OK or the failure (MFT_ERR_NOMEM: no
+ * room in the store). */
+static mft_status path_to_store(mft_contact *c, int t, size_t i, double keep_bar,
+                                double stop_bar, int summary) {
+    mft_muller_summary s;
+    mft_status st = c->table != NULL ? table_path_to_store(c, t, i, keep_bar, stop_bar, &s)
+                                     : MFT_ERR_RANGE;
+    if (st == MFT_ERR_NOMEM) return st;
+    if (st != MFT_OK) {
+        if ((st = integrate_until(c, t, i, stop_bar)) != MFT_OK) return st;
+        mft__path_view v;
+        mft__muller_path_view(c->solvers[t], &v);
+        if (!store_path(c, t, i, c->solvers[t], window_start(v.d, 0, v.count, keep_bar)))
+            return MFT_ERR_NOMEM;
+        s = *mft_muller_path_summary(c->solvers[t]);
+    }
+    if (summary) take_summary(c, i, &s);
+    return MFT_OK;
+}
+
 /* Contact i's whole path on thread t, into its store, and its summary; *done as
  * path_round_batch keeps it. 0 if it failed (recorded in pr) or the round is stopping. */
 static int integrate_path(mft_contact *c, int t, size_t i, path_round *pr, mft_error *err,
                           size_t *done) {
     if (path_round_stopping(pr)) return 0;
-    mft_muller_summary s;
-    mft_status st = c->table != NULL ? table_path_to_store(c, t, i, INFINITY, -INFINITY, &s)
-                                     : MFT_ERR_RANGE;
-    if (st == MFT_OK) take_summary(c, i, &s);
-    if (st != MFT_OK && st != MFT_ERR_NOMEM) { /* integrated, as solve_path does then */
-        st = integrate_until(c, t, i, -INFINITY);
-        if (st == MFT_OK && !store_path(c, t, i, c->solvers[t], 0)) st = MFT_ERR_NOMEM;
-        if (st == MFT_OK) take_summary(c, i, mft_muller_path_summary(c->solvers[t]));
-    }
+    const mft_status st = path_to_store(c, t, i, INFINITY, -INFINITY, 1);
     if (st != MFT_OK) {
         path_round_fail(c, pr, i, st, t, err);
         return 0;
@@ -2765,6 +2777,38 @@ void mft__contact_verify_far(mft_contact *c, int verify) { c->far_verify = verif
 
 double mft__contact_far_deviation(const mft_contact *c) { return c->far_deviation; }
 
+/* A switch index sw as the intervals of nodes [base, last] see it: the one before node k + 1
+ * is of phase D where k + 1 <= sw. */
+static size_t phase_limit(size_t sw, size_t base, size_t last) {
+    return sw < base ? base : sw > last ? last : sw;
+}
+
+size_t mft__contact_stored_paths_differ(mft_contact *c, size_t *windows) {
+    size_t lo, hi, differ = 0;
+    *windows = 0;
+    own_active(c, &lo, &hi);
+    for (size_t i = lo; i < hi; ++i) {
+        if (c->path_count[i] == 0) continue;
+        const mft__path_view kept = path_of(c, i);
+        *windows += kept.base > 0;
+        mft__path_view whole;
+        if (solve_path(c, 0, i, -INFINITY) != MFT_OK) {
+            ++differ;
+            continue;
+        }
+        mft__muller_path_view(c->solvers[0], &whole);
+        /* the same phase for each of the stretch's intervals (a stretch stopped in phase D has
+         * its own switch index beyond its nodes) */
+        const size_t last = kept.base + kept.count - 1;
+        differ += phase_limit(kept.switch_index, kept.base, last) !=
+                      phase_limit(whole.switch_index, kept.base, last) ||
+                  kept.base + kept.count > whole.count ||
+                  memcmp(kept.a, whole.a + kept.base, kept.count * sizeof(double)) != 0 ||
+                  memcmp(kept.d, whole.d + kept.base, kept.count * sizeof(double)) != 0;
+    }
+    return differ;
+}
+
 size_t mft__contact_visco_cluster_proxies(const mft_contact *c) {
     size_t k = 0;
     for (int t = 0; t < c->threads; ++t) k += c->visco_clusters[t].proxies;
@@ -2895,18 +2939,7 @@ static void keep_bracket(mft_contact *c, double lo_m, double hi_m, path_round *p
             }
             const double top = (hi_m - c->gap_m[i]) / c->delta0_m[i];
             const double bottom = (lo_m - c->gap_m[i]) / c->delta0_m[i];
-            mft_muller_summary s;
-            mft_status st = c->table != NULL ? table_path_to_store(c, t, i, top, bottom, &s)
-                                             : MFT_ERR_RANGE;
-            if (st != MFT_OK && st != MFT_ERR_NOMEM) { /* integrated, as solve_path does */
-                st = integrate_until(c, t, i, bottom);
-                if (st == MFT_OK) {
-                    mft__path_view v;
-                    mft__muller_path_view(c->solvers[t], &v);
-                    if (!store_path(c, t, i, c->solvers[t], window_start(v.d, 0, v.count, top)))
-                        st = MFT_ERR_NOMEM;
-                }
-            }
+            const mft_status st = path_to_store(c, t, i, top, bottom, 0);
             if (st != MFT_OK) {
                 path_round_fail(c, pr, i, st, t, err);
                 continue;

@@ -253,6 +253,11 @@ size_t mft__contact_visco_cluster_proxies(const struct mft_contact *c);
 size_t mft__contact_visco_group_samples(const struct mft_contact *c);
 size_t mft__contact_visco_group_proxies(const struct mft_contact *c);
 void mft__contact_visco_groups(struct mft_contact *c, double span, size_t min);
+/* Tests: the paths (or windows) the stores hold after the last viscoelastic unloading, each
+ * against the same path made whole again on thread 0's solver (mft__path_table_path, or
+ * integrated): how many differ in a node, an interval's phase or the stretch; *windows gets
+ * how many are windows (from a node after the first). */
+size_t mft__contact_stored_paths_differ(struct mft_contact *c, size_t *windows);
 /* Totals the last unloading's pull-off search took with its far contacts interpolated (zoom
  * points and Brent's probes; src/contact.c, near_totals). */
 size_t mft__contact_far_evaluations(const struct mft_contact *c);

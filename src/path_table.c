@@ -49,6 +49,8 @@ _Static_assert((S_DEGREE + 1) * (K_DEGREE + 1) == MFT__PATH_TABLE_REFS,
 #define DENSE_CHECK_FACTOR 1e3
 #define WORK_CHECK_FACTOR 1e2
 #define MAX_REFINEMENTS 2
+#define TOLERANCE_TEXT(x) TOLERANCE_TEXT_OF(x) /* a tolerance's macro as written, in a message */
+#define TOLERANCE_TEXT_OF(x) #x
 #define FIELDS_BEFORE_GRID 4 /* δ̄_sw, ā_sw, δ̄_d, work */
 #define GRID_GAP 1e-6           /* no grid point nearer than this to the switch, in u or v */
 #define START_SLACK 1e-9        /* |δ̄_s − δ̄_eq(ā_s)| of an equilibrium start, relative */
@@ -575,7 +577,8 @@ mft__path_table *mft__path_table_build(double n, double K_lo, double K_hi, doubl
                                        const char **why) {
     memset(info, 0, sizeof *info);
     if (tol == 0.0) tol = MFT_MULLER_DEFAULT_TOLERANCE;
-    *why = "the tolerance is below 1e-12 (its reference paths would need less than 1e-14)";
+    *why = "the tolerance is below " TOLERANCE_TEXT(MFT_CONTACT_TABLE_MIN_TOLERANCE)
+           " (its reference paths would need less than 1e-14)";
     if (!(tol >= MFT_CONTACT_TABLE_MIN_TOLERANCE)) return NULL;
     *why = "the tolerance is above 1e-3 or n is outside (0, 1]";
     if (!(tol <= 1e-3) || !(n > 0.0 && n <= 1.0)) return NULL;

@@ -308,14 +308,16 @@ static void test_run_paths_reported(void **state) {
     cJSON_Delete(runs[0]);
     cJSON_Delete(runs[1]);
     /* auto below the table's tightest tolerance integrates every path, and says so first; at
-     * the default tolerance, or with -q, it says nothing */
-    const char *shrink_loud = "--set surface.side='5 mm' --set protocol.unloading=viscoelastic";
-    const char *extra[3] = {"--tolerance 1e-13", "", "--tolerance 1e-13 -q"};
-    for (int k = 0; k < 3; ++k) {
+     * the default tolerance, with -q, or without a viscoelastic cycle it says nothing */
+    const char *shrink_loud = "--set surface.side='5 mm'";
+    const char *extra[4] = {"--tolerance 1e-13 --set protocol.unloading=viscoelastic", "",
+                            "--tolerance 1e-13 -q",
+                            "--tolerance 1e-13 --set protocol.unloading=elastic"};
+    for (int k = 0; k < 4; ++k) {
         snprintf(args, sizeof args, "run examples/paper/sigma5.ini %s %s -o '%s/pn%d'",
                  shrink_loud, extra[k], support_tmp, k);
         assert_int_equal(run_mft(args, out, sizeof out), 0);
-        const char *note = strstr(out, "mft: note: with --tolerance below 1e-12 no table");
+        const char *note = strstr(out, "mft: note: --tolerance below 1e-12: no table");
         if (k == 0) {
             assert_non_null(note);
             assert_true(note == out); /* before any progress */

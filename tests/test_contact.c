@@ -975,6 +975,37 @@ static void test_streamed_paths_equal_kept(void **state) {
     mft_surface_free(s);
 }
 
+/* What the stores hold after a viscoelastic unloading, streamed (the pull-off's windows,
+ * tabulated or integrated, moved to the front of their room) and kept (whole integrated
+ * paths), against each path made whole again: the same nodes, switch and stretch. */
+static void test_stored_paths_are_the_paths(void **state) {
+    (void)state;
+    mft_surface *s = paper_random(5e-3, 11);
+    const double beta = mft_beta_from_velocity(&PAPER, VELOCITIES[1], V_FACTOR);
+    const mft_paths_mode modes[3] = {MFT_PATHS_TABULATED, MFT_PATHS_DIRECT, MFT_PATHS_DIRECT};
+    for (int k = 0; k < 3; ++k) {
+        mft_error err = {0};
+        mft_contact *c = mft_contact_create(s, &PAPER, R_LENS, 300, &err);
+        assert_non_null(c);
+        mft_contact_set_paths(c, modes[k]);
+        if (k < 2) mft_contact_set_path_budget(c, 0);
+        mft_loading_result L;
+        mft_unloading_result U;
+        assert_int_equal(mft_contact_load(c, F_MAX, &L, &err), MFT_OK);
+        assert_int_equal(mft_contact_unload(c, MFT_UNLOADING_VISCOELASTIC, beta, 0.0, &U, &err),
+                         MFT_OK);
+        assert_int_equal(U.paths_tabulated, k == 0);
+        size_t windows = 0;
+        assert_int_equal(mft__contact_stored_paths_differ(c, &windows), 0);
+        if (k < 2)
+            assert_true(windows > 10); /* the windows, most from a node after the first */
+        else
+            assert_int_equal(windows, 0);
+        mft_contact_free(c);
+    }
+    mft_surface_free(s);
+}
+
 /* Tabulated Muller paths (src/path_table.c) against integrated ones (the ~40 contacts of ~500
  * caps at 4 mN, with starts from the jump-in to ā_s ≈ 1.5): the
  * viscoelastic results and curve within 1e-9 (the tolerance is 1e-11), the elastic ones the
@@ -1410,6 +1441,7 @@ int main(void) {
         cmocka_unit_test(test_unloading_progress_and_stop),
         cmocka_unit_test(test_split_cycle_equals_unsplit),
         cmocka_unit_test(test_streamed_paths_equal_kept),
+        cmocka_unit_test(test_stored_paths_are_the_paths),
         cmocka_unit_test(test_tabulated_paths_against_direct),
         cmocka_unit_test(test_aggregated_sums_against_direct),
         cmocka_unit_test(test_clustered_sums_against_direct),
