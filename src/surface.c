@@ -450,16 +450,34 @@ static void around(const rsa_candidate *cd, size_t g, size_t *x0, size_t *x1, si
 
 /* The caps placed from one batch, by cell: an open-addressing table of (cell, first cap) with
  * RSA_BATCH_SLOTS slots (a power of two, twice the batch), the caps' own chain in next and
- * their cells in cap_cell (both indexed from the batch's first cap). */
+ * their cells in cap_cell (both indexed from the batch's first cap); a bit a grid cell in
+ * occupied says whether the table holds it, so that the decisions' nine cells a table (most
+ * of them empty) cost a bit each, not a hashed look-up. */
 #define RSA_BATCH_SLOTS (2 * RSA_BATCH)
 typedef struct {
     size_t cell[RSA_BATCH_SLOTS], first[RSA_BATCH_SLOTS];
     size_t used[RSA_BATCH], used_count;
     size_t first_cap, next[RSA_BATCH], cap_cell[RSA_BATCH];
+    uint64_t *occupied; /* g × g bits */
 } batch_cells;
 
+/* The two batches' tables (NULL: nothing). */
+static void batch_cells_free(batch_cells *bc) {
+    if (bc == NULL) return;
+    for (int t = 0; t < 2; ++t) free(bc[t].occupied);
+    free(bc);
+}
+
+static int batch_cells_holds(const batch_cells *bc, size_t cell) {
+    return (int)((bc->occupied[cell >> 6] >> (cell & 63)) & 1u);
+}
+
 static void batch_cells_clear(batch_cells *bc, size_t first_cap) {
-    for (size_t u = 0; u < bc->used_count; ++u) bc->cell[bc->used[u]] = CELL_EMPTY;
+    for (size_t u = 0; u < bc->used_count; ++u) {
+        const size_t cell = bc->cell[bc->used[u]];
+        bc->occupied[cell >> 6] &= ~((uint64_t)1 << (cell & 63));
+        bc->cell[bc->used[u]] = CELL_EMPTY;
+    }
     bc->used_count = 0;
     bc->first_cap = first_cap;
 }
@@ -476,6 +494,7 @@ static void batch_cells_add(batch_cells *bc, size_t cell, size_t cap) {
         bc->cell[h] = cell;
         bc->first[h] = CELL_EMPTY;
         bc->used[bc->used_count++] = h;
+        bc->occupied[cell >> 6] |= (uint64_t)1 << (cell & 63);
     }
     bc->next[cap - bc->first_cap] = bc->first[h];
     bc->cap_cell[cap - bc->first_cap] = cell;
@@ -485,8 +504,8 @@ static void batch_cells_add(batch_cells *bc, size_t cell, size_t cap) {
 /* No cap placed from the batch in `cell` overlaps the base of radius b at (x, y). */
 static int batch_clear(const batch_cells *bc, const placed_cap *placed, size_t cell, double x,
                        double y, double b) {
+    if (!batch_cells_holds(bc, cell)) return 1;
     const size_t h = batch_cells_slot(bc, cell);
-    if (bc->cell[h] == CELL_EMPTY) return 1;
     for (size_t q = bc->first[h]; q != CELL_EMPTY; q = bc->next[q - bc->first_cap])
         if (overlaps(&placed[q], x, y, b)) return 0;
     return 1;
@@ -649,6 +668,7 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     placed_cap *placed = mft__alloc_large(n * sizeof *placed);
     rsa_candidate *batch = malloc(2 * RSA_BATCH * sizeof *batch); /* two batches */
     batch_cells *bc = malloc(2 * sizeof *bc);                    /* their placed caps */
+    if (bc != NULL) bc[0].occupied = bc[1].occupied = NULL;
     size_t *heads = NULL;
     fast_cell *fast = NULL;
     if (surf == NULL || base == NULL || placed == NULL || batch == NULL || bc == NULL) goto nomem;
@@ -696,7 +716,9 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     /* aligned to cache lines: a row of three fast cells then spans one or two */
     heads = mft__alloc_large(g * g * sizeof *heads);
     fast = mft__alloc_large(g * g * sizeof *fast);
-    if (heads == NULL || fast == NULL) goto nomem;
+    for (int t = 0; t < 2; ++t) bc[t].occupied = calloc((g * g + 63) / 64, sizeof(uint64_t));
+    if (heads == NULL || fast == NULL || bc[0].occupied == NULL || bc[1].occupied == NULL)
+        goto nomem;
     /* in parallel: the first touch of the grids' pages (36 MB at 10^6 caps) is the kernel's
      * zeroing them, on the thread that touches them */
     const int parallel = n >= RSA_PARALLEL_CAPS;
@@ -775,7 +797,7 @@ static mft_surface *generate_random(const mft_surface_spec *sp, gsl_rng *rng, do
     surf->count = n;
     free(fast);
     free(heads);
-    free(bc);
+    batch_cells_free(bc);
     free(batch);
     free(placed);
     free(base);
@@ -785,7 +807,7 @@ nomem:
 fail:
     free(fast);
     free(heads);
-    free(bc);
+    batch_cells_free(bc);
     free(batch);
     free(placed);
     free(base);
