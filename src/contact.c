@@ -2560,10 +2560,12 @@ static void take_summary(mft_contact *c, size_t i, const mft_muller_summary *s) 
     c->path_steps[i] = s->steps;
 }
 
-/* The first node of a window of a path's nodes d[k0 .. kept) that a view needs: the last one
- * at or above keep_bar (a sample at or below it then falls between two kept nodes). */
-static size_t window_start(const double *d, size_t k0, size_t kept, double keep_bar) {
-    while (k0 + 1 < kept && d[k0 + 1] >= keep_bar) ++k0;
+/* The first node of an integrated path's nodes d[0 .. count) that a window from keep_bar
+ * down needs: the last one at or above keep_bar (a sample at or below it then falls between
+ * two kept nodes). A table's window starts there already (mft__path_table_fill). */
+static size_t window_start(const double *d, size_t count, double keep_bar) {
+    size_t k0 = 0;
+    while (k0 + 1 < count && d[k0 + 1] >= keep_bar) ++k0;
     return k0;
 }
 
@@ -2587,7 +2589,6 @@ static mft_status table_path_to_store(mft_contact *c, int t, size_t i, double ke
     const mft_status r = mft__path_table_fill(c->table, &spot, c->a_max_bar[i], d_bar, keep_bar,
                                               stop_bar, a, d, &k0, &kept, &sw, s);
     if (r != MFT_OK) return r;
-    k0 = window_start(d, k0, kept, keep_bar);
     if (k0 > 0) { /* the window to the front of the room it was made in */
         memmove(a, a + k0, (kept - k0) * sizeof *a);
         memmove(d, d + k0, (kept - k0) * sizeof *d);
@@ -2612,7 +2613,7 @@ static mft_status path_to_store(mft_contact *c, int t, size_t i, double keep_bar
         if ((st = integrate_until(c, t, i, stop_bar)) != MFT_OK) return st;
         mft__path_view v;
         mft__muller_path_view(c->solvers[t], &v);
-        if (!store_path(c, t, i, c->solvers[t], window_start(v.d, 0, v.count, keep_bar)))
+        if (!store_path(c, t, i, c->solvers[t], window_start(v.d, v.count, keep_bar)))
             return MFT_ERR_NOMEM;
         s = *mft_muller_path_summary(c->solvers[t]);
     }

@@ -184,23 +184,19 @@ typedef struct {
 size_t mft__path_table_locate(const mft__path_table *table, double K, double a_bar_start,
                               double delta_bar_start, mft__path_spot *spot);
 /* Its nodes written into a_bar[] and delta_bar[] (room for as many as mft__path_table_locate
- * said), those from the last one at or above keep_bar (*first) to the first below stop_bar
- * (*kept: one past it; the others NaN or not written), the first node of phase A and the
- * summary: bit for bit those of mft__path_table_path_from, made where the caller keeps them (a
- * store of paths, src/contact.c) instead of copied there. MFT_ERR_NUMERIC as that function. */
+ * said) from the last one at or above keep_bar (*first; the nodes before it are not made:
+ * NaN) to the first below stop_bar (*kept: one past it; nothing after it is made nor checked),
+ * the first node of phase A and the summary (the detachment and work NaN for a stopped
+ * stretch): what a window of the path needs (the pull-off's, src/contact.c) for a few of its
+ * ~80 nodes' cost, made where the caller keeps it (a store of paths) instead of copied there.
+ * With keep_bar above the start, from the first node (*first = 0), the nodes
+ * mft__path_table_path gives, bit for bit; a made node is the same bits in any window.
+ * MFT_ERR_NUMERIC when the made nodes are not in a path's order. */
 mft_status mft__path_table_fill(const mft__path_table *table, const mft__path_spot *spot,
                                 double a_bar_start, double delta_bar_start, double keep_bar,
                                 double stop_bar, double *a_bar, double *delta_bar,
                                 size_t *first, size_t *kept, size_t *switch_index,
                                 mft_muller_summary *summary);
-/* The same path's nodes from the last one at or above keep_bar (its index into *first); the
- * nodes before it are not made (NaN), nor checked, nor those after the first below stop_bar:
- * what a window of the path needs (the pull-off's, src/contact.c) for a few of its ~80 nodes'
- * cost. With keep_bar above the start,
- * the whole path (*first = 0), as mft__path_table_path. */
-mft_status mft__path_table_path_from(const mft__path_table *table, mft_muller_path *path,
-                                     double K, double a_bar_start, double delta_bar_start,
-                                     double keep_bar, double stop_bar, size_t *first);
 
 /* Stable-branch s = ā^(1/2) for δ̄ >= δ̄_c (ā = s², as mft_jkr_a_bar_from_delta_bar) without
  * iterating to convergence: a cubic Hermite table of s in t = (δ̄ − δ̄_c)^(1/2), where s is

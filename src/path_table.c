@@ -388,30 +388,20 @@ mft_status mft__path_table_fill(const mft__path_table *t, const mft__path_spot *
     return MFT_OK;
 }
 
-mft_status mft__path_table_path_from(const mft__path_table *t, mft_muller_path *path, double K,
-                                     double a_bar_start, double delta_bar_start,
-                                     double keep_bar, double stop_bar, size_t *first) {
+mft_status mft__path_table_path(const mft__path_table *t, mft_muller_path *path, double K,
+                                double a_bar_start, double delta_bar_start, double stop_bar) {
     mft__path_spot spot;
-    *first = 0;
     const size_t count = mft__path_table_locate(t, K, a_bar_start, delta_bar_start, &spot);
     if (count == 0) return MFT_ERR_RANGE;
     double *a, *d;
     if (!mft__muller_path_prepare(path, t->n, K, t->tol, count, &a, &d)) return MFT_ERR_NOMEM;
-    size_t k0, kept, sw;
+    size_t first, kept, sw;
     mft_muller_summary s;
-    const mft_status st = mft__path_table_fill(t, &spot, a_bar_start, delta_bar_start, keep_bar,
-                                               stop_bar, a, d, &k0, &kept, &sw, &s);
+    const mft_status st = mft__path_table_fill(t, &spot, a_bar_start, delta_bar_start, INFINITY,
+                                               stop_bar, a, d, &first, &kept, &sw, &s);
     if (st != MFT_OK) return st;
     mft__muller_path_finish(path, kept, sw, kept < count, &s);
-    *first = k0;
     return MFT_OK;
-}
-
-mft_status mft__path_table_path(const mft__path_table *t, mft_muller_path *path, double K,
-                                double a_bar_start, double delta_bar_start, double stop_bar) {
-    size_t first;
-    return mft__path_table_path_from(t, path, K, a_bar_start, delta_bar_start, INFINITY,
-                                     stop_bar, &first);
 }
 
 /* Checks the table at (s, ln K) against a direct integration: the largest errors so far in

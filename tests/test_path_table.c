@@ -200,73 +200,60 @@ static void test_stopped_path_and_threads(void **state) {
     assert_memory_equal(d, whole_d, part * sizeof(double));
     assert_true(isnan(mft_muller_path_summary(f->table_path)->delta_bar_detach));
     assert_true(isnan(mft_muller_path_summary(f->table_path)->work_bar));
-    /* a window of the path (mft__path_table_path_from): from the last node at or above its top
-     * (in phase D or A), the same bits as the whole path's, nothing made before it; a top above
-     * the start, the whole path */
+    /* a window of the path (mft__path_table_fill, as the stores of src/contact.c make it):
+     * from the last node at or above its top (in phase D or A), the same bits as the whole
+     * path's, nothing made before it; a top above the start, the whole path */
     assert_int_equal(mft__path_table_path(t2, f->table_path, K, a_s, d_s, -INFINITY), MFT_OK);
     mft__path_view view;
     mft__muller_path_view(f->table_path, &view);
     const size_t sw = view.switch_index;
+    const mft_muller_summary whole_sum = *mft_muller_path_summary(f->table_path);
     assert_true(sw > 2 && sw + 4 < count);
     /* the stop above is in phase D: the nodes after it, and phase A's, are not made */
     assert_true(part <= sw);
-    for (int w = 0; w < 4; ++w) {
-        /* above the start (the whole path), in phase D, in phase A, at its last nodes */
+    mft__path_spot spot;
+    assert_int_equal(mft__path_table_locate(t2, K, a_s, d_s, &spot), count);
+    double *wa = malloc(count * sizeof(double)), *wd = malloc(count * sizeof(double));
+    assert_non_null(wa);
+    assert_non_null(wd);
+    for (int w = 0; w < 5; ++w) {
+        /* above the start (the whole path), in phase D, in phase A, at its last nodes (these
+         * three to detachment), and from phase D to a stop in phase A */
         const double top = w == 0   ? whole_d[0] + 1.0
                            : w == 1 ? 0.5 * (whole_d[1] + whole_d[2])
                            : w == 2 ? 0.5 * (whole_d[sw + 2] + whole_d[sw + 3])
-                                    : whole_d[count - 3];
-        size_t first = SIZE_MAX;
-        /* phase A's windows to detachment */
-        assert_int_equal(mft__path_table_path_from(t2, f->table_path, K, a_s, d_s, top,
-                                                   w >= 2 ? -INFINITY : stop, &first),
+                           : w == 3 ? whole_d[count - 3]
+                                    : 0.5 * (whole_d[1] + whole_d[2]);
+        const double bottom = w == 4   ? 0.5 * (whole_d[sw + 2] + whole_d[sw + 3])
+                              : w >= 2 ? -INFINITY
+                                       : stop;
+        size_t first = SIZE_MAX, got = 0, w_sw = 0;
+        mft_muller_summary w_sum;
+        assert_int_equal(mft__path_table_fill(t2, &spot, a_s, d_s, top, bottom, wa, wd, &first,
+                                              &got, &w_sw, &w_sum),
                          MFT_OK);
-        const size_t got = mft_muller_path_nodes(f->table_path, &a, &d);
+        assert_int_equal(w_sw, sw);
         if (w == 0) {
             assert_int_equal(first, 0);
         } else {
             assert_true(first > 0 && first < got);
             assert_true(whole_d[first] >= top && whole_d[first + 1] < top);
-            assert_true(isnan(a[first - 1]) && isnan(d[first - 1]));
+            assert_true(isnan(wa[first - 1]) && isnan(wd[first - 1]));
         }
-        const size_t upto = w >= 2 ? count : part;
+        const size_t upto = w == 4 ? sw + 4 : w >= 2 ? count : part;
         assert_int_equal(got, upto);
-        assert_memory_equal(a + first, whole_a + first, (upto - first) * sizeof(double));
-        assert_memory_equal(d + first, whole_d + first, (upto - first) * sizeof(double));
-        /* the same window made where a caller keeps it (mft__path_table_fill, the stores of
-         * src/contact.c): the same nodes, bounds, switch and summary */
-        mft__path_spot spot;
-        assert_int_equal(mft__path_table_locate(t2, K, a_s, d_s, &spot), count);
-        double *fa = malloc(count * sizeof(double)), *fd = malloc(count * sizeof(double));
-        assert_non_null(fa);
-        assert_non_null(fd);
-        size_t f_first = SIZE_MAX, f_kept = 0, f_sw = 0;
-        mft_muller_summary f_sum;
-        assert_int_equal(mft__path_table_fill(t2, &spot, a_s, d_s, top, w >= 2 ? -INFINITY : stop,
-                                              fa, fd, &f_first, &f_kept, &f_sw, &f_sum),
-                         MFT_OK);
-        assert_int_equal(f_first, first);
-        assert_int_equal(f_kept, got);
-        assert_int_equal(f_sw, sw);
-        assert_memory_equal(fa + first, a + first, (got - first) * sizeof(double));
-        assert_memory_equal(fd + first, d + first, (got - first) * sizeof(double));
-        const mft_muller_summary *p_sum = mft_muller_path_summary(f->table_path);
-        assert_memory_equal(&f_sum.delta_bar_detach, &p_sum->delta_bar_detach, sizeof(double));
-        assert_memory_equal(&f_sum.work_bar, &p_sum->work_bar, sizeof(double));
-        free(fa);
-        free(fd);
+        assert_memory_equal(wa + first, whole_a + first, (upto - first) * sizeof(double));
+        assert_memory_equal(wd + first, whole_d + first, (upto - first) * sizeof(double));
+        if (upto == count) { /* to detachment: the whole path's summary */
+            assert_memory_equal(&w_sum.delta_bar_detach, &whole_sum.delta_bar_detach,
+                                sizeof(double));
+            assert_memory_equal(&w_sum.work_bar, &whole_sum.work_bar, sizeof(double));
+        } else {
+            assert_true(isnan(w_sum.delta_bar_detach) && isnan(w_sum.work_bar));
+        }
     }
-    /* a window from phase D to a stop in phase A: the same bits to the first node below it */
-    const double stop_a = 0.5 * (whole_d[sw + 2] + whole_d[sw + 3]);
-    size_t first = SIZE_MAX;
-    assert_int_equal(mft__path_table_path_from(t2, f->table_path, K, a_s, d_s,
-                                               0.5 * (whole_d[1] + whole_d[2]), stop_a, &first),
-                     MFT_OK);
-    const size_t got = mft_muller_path_nodes(f->table_path, &a, &d);
-    assert_int_equal(first, 1);
-    assert_int_equal(got, sw + 4);
-    assert_memory_equal(a + 1, whole_a + 1, (got - 1) * sizeof(double));
-    assert_memory_equal(d + 1, whole_d + 1, (got - 1) * sizeof(double));
+    free(wa);
+    free(wd);
     free(whole_a);
     free(whole_d);
     mft__path_table_free(t1);
